@@ -1,0 +1,254 @@
+//! Table I of the HIAB paper, identified on the simulated machine the way the paper did it
+//! (Sect. II.B): per joint, with the other valve closed,
+//!
+//! * K_qa: the steady joint velocity per unit valve input under a constant open-loop input,
+//!   in both directions (the slope of a least-squares line through q(t) over a window that
+//!   spans several periods of the hydraulic oscillation), averaged over the two directions;
+//! * ω_n, δ_n: the joint moving open loop is brought to a sudden halt by closing the valve; the
+//!   damped period T of the velocity oscillation that follows gives ω_d = 2π/T, its logarithmic
+//!   decrement Λ over one period gives δ = Λ/√(4π² + Λ²), and ω_n = ω_d/√(1 − δ²).
+//!
+//! With Coulomb friction the decay is not exactly exponential, so δ depends on the amplitude
+//! (REFERENCE §7): the first full period after the halt is used, as an experimenter reading the
+//! first peaks of a recording would.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::scene::{self, SceneSource, Signal};
+use crate::sim::Sim;
+use crate::telemetry::Recording;
+
+/// The paper's Table I (joint 1 = lift, joint 2 = tilt): (ω_n rad/s, δ_n, K_qa rad/s).
+pub const PAPER_TABLE_I: [(&str, f64, f64, f64); 2] =
+    [("lift", 18.0, 0.05, 1.3), ("tilt", 18.0, 0.05, 1.9)];
+
+#[derive(Clone, Debug)]
+pub struct IdentifyOptions {
+    /// Magnitude of the open-loop valve input (normalised).
+    pub input: f64,
+    /// Time the valve stays open before the halt (s).
+    pub open_s: f64,
+    /// Overrides applied to the base scene.
+    pub sets: Vec<String>,
+}
+
+impl Default for IdentifyOptions {
+    fn default() -> Self {
+        IdentifyOptions {
+            input: 0.25,
+            open_s: 0.9,
+            sets: Vec::new(),
+        }
+    }
+}
+
+/// The identified figures of one joint, as `identify --json` prints them.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct JointFigures {
+    pub omega_n_rad_s: f64,
+    pub delta_n: f64,
+    pub k_qa_rad_s: f64,
+}
+
+/// Everything measured on one joint.
+#[derive(Clone, Debug)]
+pub struct JointIdentification {
+    pub figures: JointFigures,
+    /// K_qa for a positive and a negative input (rad/s per unit input).
+    pub k_qa_pos: f64,
+    pub k_qa_neg: f64,
+    /// (ω_n, δ_n) after a halt from a positive and from a negative input.
+    pub halt_pos: (f64, f64),
+    pub halt_neg: (f64, f64),
+}
+
+fn slope(t: &[f64], y: &[f64]) -> f64 {
+    let n = t.len() as f64;
+    let (mt, my) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let num: f64 = t.iter().zip(y).map(|(a, b)| (a - mt) * (b - my)).sum();
+    let den: f64 = t.iter().map(|a| (a - mt).powi(2)).sum();
+    num / den
+}
+
+/// One damped mode found in a signal: x(t) ∋ 2|r| e^{−σt} cos(ω_d t + φ).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mode {
+    /// Undamped natural frequency |s| (rad/s).
+    pub omega_n: f64,
+    /// Damping ratio −Re(s)/|s|.
+    pub zeta: f64,
+    /// Amplitude of the mode at the window's start (signal units).
+    pub amplitude: f64,
+}
+
+/// The damped oscillatory modes of a uniformly sampled signal, by the matrix-pencil method
+/// (Hua & Sarkar 1990): poles z = e^{sTs} from the rank-`order` shift structure of the signal's
+/// Hankel matrix, amplitudes by least squares. Sorted by frequency.
+pub fn pencil_modes(x: &[f64], ts: f64, order: usize) -> Vec<Mode> {
+    use nalgebra::{Complex, DMatrix, DVector};
+    let n = x.len();
+    if n < 3 * order + 3 {
+        return Vec::new();
+    }
+    let l = n / 3;
+    let y = DMatrix::from_fn(n - l, l + 1, |i, j| x[i + j]);
+    let svd = y.svd(false, true);
+    let Some(vt) = svd.v_t else { return Vec::new() };
+    let m = order.min(vt.nrows());
+    let v = vt.rows(0, m).transpose(); // (l+1) × m
+    let v1 = v.rows(0, l).into_owned();
+    let v2 = v.rows(1, l).into_owned();
+    let Ok(pinv) = v1.pseudo_inverse(1e-12) else {
+        return Vec::new();
+    };
+    let a = pinv * v2; // m × m, eigenvalues = poles
+    let poles = a.complex_eigenvalues();
+    // Amplitudes: x[k] = Σ r_i z_i^k, least squares.
+    let zs: Vec<Complex<f64>> = poles.iter().copied().collect();
+    let vand = DMatrix::from_fn(n, zs.len(), |k, i| zs[i].powu(k as u32));
+    let rhs = DVector::from_iterator(n, x.iter().map(|&v| Complex::new(v, 0.0)));
+    let Ok(res) = vand.svd(true, true).solve(&rhs, 1e-12) else {
+        return Vec::new();
+    };
+    let mut modes: Vec<Mode> = zs
+        .iter()
+        .zip(res.iter())
+        .filter_map(|(z, r)| {
+            let s = z.ln() / ts;
+            (s.im > 1e-6 && z.norm() > 0.0).then(|| Mode {
+                omega_n: s.norm(),
+                zeta: -s.re / s.norm(),
+                amplitude: 2.0 * r.norm(),
+            })
+        })
+        .collect();
+    modes.sort_by(|p, q| p.omega_n.total_cmp(&q.omega_n));
+    modes
+}
+
+/// (ω_n, δ_n) of the oscillation after a halt: the lowest-frequency mode of the joint velocity
+/// after `t0` (over `window_s`) that carries at least a quarter of the largest mode's amplitude.
+/// The boom's two hydraulic modes are coupled through the mass matrix, so a halt of one joint
+/// rings both; the lower is the main mode that eq. (12) models.
+pub fn halt_oscillation(t: &[f64], qd: &[f64], t0: f64, window_s: f64) -> Option<(f64, f64)> {
+    let sel: Vec<usize> = (0..t.len())
+        .filter(|&k| t[k] >= t0 && t[k] < t0 + window_s)
+        .collect();
+    if sel.len() < 20 {
+        return None;
+    }
+    let ts = t[sel[1]] - t[sel[0]];
+    let x: Vec<f64> = sel.iter().map(|&k| qd[k]).collect();
+    let modes = pencil_modes(&x, ts, 7);
+    let biggest = modes.iter().map(|m| m.amplitude).fold(0.0, f64::max);
+    modes
+        .iter()
+        .filter(|m| m.omega_n > 2.0 && m.amplitude >= 0.25 * biggest)
+        .map(|m| (m.omega_n, m.zeta))
+        .next()
+}
+
+/// Runs one open-loop experiment on `joint`: input `u` from `t_on` for `open_s`, then closed.
+fn experiment(
+    source: &SceneSource,
+    sets: &[String],
+    joint: &str,
+    u: f64,
+    t_on: f64,
+    open_s: f64,
+    duration_s: f64,
+) -> Result<Recording> {
+    let (mut scene, model) = scene::load(source, sets)?;
+    scene.duration_s = duration_s;
+    scene.inputs.clear();
+    scene.inputs.insert(
+        joint.to_string(),
+        vec![Signal::Step {
+            t_s: t_on,
+            value: u,
+            duration_s: Some(open_s),
+        }],
+    );
+    let mut sim = Sim::new(&scene, model)?;
+    let mut rec = Recording::default();
+    sim.run(&mut rec)
+        .map_err(|e| Error::Input(format!("identify `{joint}` with input {u}: {e}")))?;
+    Ok(rec)
+}
+
+/// Identifies every actuated joint of the scene's machine.
+pub fn identify(
+    source: &SceneSource,
+    opts: &IdentifyOptions,
+) -> Result<BTreeMap<String, JointIdentification>> {
+    let (scene, model) = scene::load(source, &opts.sets)?;
+    let joints: Vec<String> = scene
+        .actuators_resolved(&model)
+        .into_iter()
+        .map(|a| a.0)
+        .collect();
+    if joints.is_empty() {
+        return Err(Error::Input(
+            "identify: the machine has no actuated joint".into(),
+        ));
+    }
+    if !(opts.input > 0.0 && opts.input <= 1.0) {
+        return Err(Error::Input(format!(
+            "identify: --input {} must be in (0, 1]",
+            opts.input
+        )));
+    }
+    let t_on = 0.1;
+    let after_halt = 1.2;
+    let mut out = BTreeMap::new();
+    for joint in &joints {
+        let mut k = [0.0; 2];
+        let mut halts = [(0.0, 0.0); 2];
+        for (i, dir) in [1.0, -1.0].into_iter().enumerate() {
+            let u = dir * opts.input;
+            let rec = experiment(
+                source,
+                &opts.sets,
+                joint,
+                u,
+                t_on,
+                opts.open_s,
+                t_on + opts.open_s + after_halt,
+            )?;
+            let t = rec.column("t");
+            let q = rec.column(&format!("{joint}_q"));
+            let qd = rec.column(&format!("{joint}_qd"));
+            // Steady velocity: slope of q over the open time after the start-up transient.
+            let (w0, w1) = (t_on + 0.35, t_on + opts.open_s);
+            let sel: Vec<usize> = (0..t.len()).filter(|&n| t[n] >= w0 && t[n] < w1).collect();
+            let ts: Vec<f64> = sel.iter().map(|&n| t[n]).collect();
+            let qs: Vec<f64> = sel.iter().map(|&n| q[n]).collect();
+            k[i] = slope(&ts, &qs) / u;
+            // The halt: the oscillation after the valve closes (skip the spool's closing).
+            halts[i] =
+                halt_oscillation(&t, &qd, t_on + opts.open_s + 0.02, 1.0).ok_or_else(|| {
+                    Error::Input(format!(
+                        "identify `{joint}`: no oscillation found after the halt from input {u}"
+                    ))
+                })?;
+        }
+        out.insert(
+            joint.clone(),
+            JointIdentification {
+                figures: JointFigures {
+                    omega_n_rad_s: 0.5 * (halts[0].0 + halts[1].0),
+                    delta_n: 0.5 * (halts[0].1 + halts[1].1),
+                    k_qa_rad_s: 0.5 * (k[0] + k[1]),
+                },
+                k_qa_pos: k[0],
+                k_qa_neg: k[1],
+                halt_pos: halts[0],
+                halt_neg: halts[1],
+            },
+        );
+    }
+    Ok(out)
+}

@@ -1,0 +1,18 @@
+//! boomlab: a testbed for hydraulic manipulators with MEMS-based motion sensing.
+//!
+//! The machine is a URDF ([`model`]) simulated as a Rapier multibody ([`physics`]) driven by
+//! valve-controlled cylinders ([`hydraulics`]) in a fixed-rate loop ([`sim`]) that a scene
+//! ([`scene`]) configures; runs write telemetry ([`telemetry`]). [`identify`] reproduces the
+//! HIAB paper's Table I on the simulated machine.
+
+pub mod error;
+pub mod hydraulics;
+pub mod identify;
+pub mod model;
+pub mod physics;
+pub mod run;
+pub mod scene;
+pub mod sim;
+pub mod telemetry;
+
+pub use error::{Error, Result};

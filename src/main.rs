@@ -1,0 +1,244 @@
+//! The `boomlab` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use boomlab::run::{run_scene, RunOptions};
+use boomlab::scene::SceneSource;
+use boomlab::Error;
+
+#[derive(Parser)]
+#[command(
+    name = "boomlab",
+    version,
+    about = "A testbed for hydraulic manipulators with MEMS-based motion sensing"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (default: the embedded scenes/hiab_valve_steps.toml) and write its outputs.
+    Run {
+        /// Scene file (TOML).
+        scene: Option<PathBuf>,
+        /// Output folder [default: runs/<scene name>/].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the scene's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Override a scene field by its dotted path, e.g. hydraulics.supply_pressure_pa=15e6.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Do not write a Rerun recording (accepted now; recordings arrive with the Rerun sink).
+        #[arg(long)]
+        no_record: bool,
+    },
+    /// Identify Table I (ω_n, δ_n, K_qa per joint) on the simulated machine.
+    Identify {
+        /// Base scene: machine, hydraulics and pose [default: the embedded default scene].
+        scene: Option<PathBuf>,
+        /// Print JSON: {"lift": {"omega_n_rad_s", "delta_n", "k_qa_rad_s"}, ...}.
+        #[arg(long)]
+        json: bool,
+        /// Magnitude of the open-loop valve input.
+        #[arg(long, default_value_t = 0.25)]
+        input: f64,
+        /// Overrides, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+    /// Validate a scene or a URDF without running it.
+    Check {
+        /// A scene (.toml) or a URDF (.urdf).
+        file: PathBuf,
+        /// Overrides, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+}
+
+fn source(scene: &Option<PathBuf>) -> Result<SceneSource, Error> {
+    match scene {
+        Some(p) => SceneSource::from_file(p),
+        None => Ok(SceneSource::embedded_default()),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match real_main(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+        }
+    }
+}
+
+fn real_main(cli: Cli) -> Result<ExitCode, Error> {
+    match cli.command {
+        Command::Run {
+            scene,
+            out,
+            seed,
+            sets,
+            no_record: _,
+        } => {
+            let src = source(&scene)?;
+            let outcome = run_scene(
+                &src,
+                &RunOptions {
+                    out_dir: out,
+                    seed,
+                    sets,
+                },
+            )?;
+            let s = &outcome.summary;
+            println!(
+                "scene {}  seed {}  simulated {:.3} s in {:.3} s ({:.0}x real time, {} physics steps)",
+                s.scene, s.seed, s.sim_time_s, s.wall_time_s, s.realtime_factor, s.physics_steps
+            );
+            println!(
+                "{:<8} {:>10} {:>10} {:>12} {:>11} {:>11} {:>13}",
+                "joint", "q0 [rad]", "q_end", "|qd|max", "pA max MPa", "pB max MPa", "|F|max kN"
+            );
+            for (name, j) in &s.joints {
+                let mpa = |v: Option<f64>| {
+                    v.map(|x| format!("{:.2}", x / 1e6))
+                        .unwrap_or_else(|| "-".into())
+                };
+                println!(
+                    "{:<8} {:>10.4} {:>10.4} {:>12.4} {:>11} {:>11} {:>13}",
+                    name,
+                    j.q_start_rad,
+                    j.q_end_rad,
+                    j.qd_max_abs_rad_s,
+                    mpa(j.pa_max_pa),
+                    mpa(j.pb_max_pa),
+                    j.cyl_force_max_abs_n
+                        .map(|x| format!("{:.2}", x / 1e3))
+                        .unwrap_or_else(|| "-".into())
+                );
+            }
+            println!(
+                "wrote {}/telemetry.csv and summary.json",
+                outcome.out_dir.display()
+            );
+            if let Some(e) = outcome.error {
+                eprintln!("error: {e}");
+                return Ok(ExitCode::from(1));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Identify {
+            scene,
+            json,
+            input,
+            sets,
+        } => {
+            let src = source(&scene)?;
+            let opts = boomlab::identify::IdentifyOptions {
+                input,
+                sets,
+                ..Default::default()
+            };
+            let ids = boomlab::identify::identify(&src, &opts)?;
+            if json {
+                let map: std::collections::BTreeMap<_, _> = ids
+                    .iter()
+                    .map(|(k, v)| (k.clone(), v.figures.clone()))
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&map).expect("json"));
+                return Ok(ExitCode::SUCCESS);
+            }
+            println!(
+                "Table I on the simulated machine (open-loop input ±{input}), beside the paper's:"
+            );
+            println!(
+                "{:<6} {:>10} {:>8} {:>9} {:>8} {:>11} {:>8}   {:>15} {:>21}",
+                "joint",
+                "ω_n rad/s",
+                "paper",
+                "δ_n",
+                "paper",
+                "K_qa rad/s",
+                "paper",
+                "K_qa (+u / −u)",
+                "ω_n, δ_n (+u / −u)"
+            );
+            for (name, id) in &ids {
+                let paper = boomlab::identify::PAPER_TABLE_I
+                    .iter()
+                    .find(|p| p.0 == name);
+                let p = |i: usize| {
+                    paper
+                        .map(|p| format!("{:.2}", [p.1, p.2, p.3][i]))
+                        .unwrap_or_else(|| "-".into())
+                };
+                let f = &id.figures;
+                println!(
+                    "{:<6} {:>10.2} {:>8} {:>9.3} {:>8} {:>11.3} {:>8}   {:>7.3} / {:<6.3} {:>5.1}, {:.3} / {:.1}, {:.3}",
+                    name,
+                    f.omega_n_rad_s,
+                    p(0),
+                    f.delta_n,
+                    p(1),
+                    f.k_qa_rad_s,
+                    p(2),
+                    id.k_qa_pos,
+                    id.k_qa_neg,
+                    id.halt_pos.0,
+                    id.halt_pos.1,
+                    id.halt_neg.0,
+                    id.halt_neg.1
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Check { file, sets } => {
+            let is_urdf = file
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+            if is_urdf {
+                let m = boomlab::model::urdf::load_file(&file)?;
+                println!(
+                    "{}: ok: robot `{}`, {} bodies, {} movable joints ({}), {} frames",
+                    file.display(),
+                    m.name,
+                    m.bodies.len(),
+                    m.joints.len(),
+                    m.joints
+                        .iter()
+                        .map(|j| j.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    m.frames.len()
+                );
+            } else {
+                let src = SceneSource::from_file(&file)?;
+                let (scene, model) = boomlab::scene::load(&src, &sets)?;
+                let sim = boomlab::sim::Sim::new(&scene, model)?;
+                println!(
+                    "{}: ok: scene `{}`, {} s at {} Hz control / {} Hz physics, actuators: {}",
+                    file.display(),
+                    scene.name,
+                    scene.duration_s,
+                    scene.rates.control_hz,
+                    scene.rates.physics_hz,
+                    sim.actuators
+                        .iter()
+                        .map(|a| a.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

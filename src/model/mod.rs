@@ -1,0 +1,260 @@
+//! The immutable machine model: rigid bodies, joints and named frames, built once from a URDF.
+//!
+//! Links joined by fixed joints are lumped into one rigid body (masses, centres of mass and
+//! inertias combined exactly, by the parallel-axis theorem), so the model is the reduced tree
+//! the multibody simulates: `bodies[0]` is the root (fixed to the world), and movable joint `j`
+//! carries body `j + 1`. Every URDF link stays addressable as a [`Frame`] on its body.
+//!
+//! Frames and names follow `p_ab_c` = position of b from a, expressed in c; `x_ab` = pose of
+//! frame b in frame a. A child body's frame is its joint frame, so at q = 0 the child frame is the
+//! URDF joint origin in the parent body frame.
+
+pub mod urdf;
+
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+
+/// A collision or visual shape on a body, in the body frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShapeKind {
+    /// Half extents along the shape frame's x, y, z (m).
+    Box {
+        half_extents_m: Vector3<f64>,
+    },
+    /// A cylinder along the shape frame's z axis (the URDF convention).
+    Cylinder {
+        radius_m: f64,
+        length_m: f64,
+    },
+    /// A capsule along the shape frame's z axis.
+    Capsule {
+        radius_m: f64,
+        length_m: f64,
+    },
+    Sphere {
+        radius_m: f64,
+    },
+    /// A mesh file: kept for viewers, not turned into a collider.
+    Mesh {
+        filename: String,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    /// Pose of the shape frame in the body frame.
+    pub x_bs: Isometry3<f64>,
+    pub kind: ShapeKind,
+    /// RGBA in 0..1, if the URDF gave a colour.
+    pub rgba: Option<[f64; 4]>,
+}
+
+/// One rigid body of the reduced tree (one or more URDF links lumped by fixed joints).
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// The name of the URDF link whose frame is this body's frame.
+    pub name: String,
+    /// The movable joint that carries this body (`None` for the root).
+    pub joint: Option<usize>,
+    pub mass_kg: f64,
+    /// Centre of mass in the body frame (m).
+    pub p_bc_b: Vector3<f64>,
+    /// Inertia about the centre of mass, in body-frame axes (kg m²).
+    pub inertia_c_b: Matrix3<f64>,
+    pub collisions: Vec<Shape>,
+    pub visuals: Vec<Shape>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    Continuous,
+    Prismatic,
+}
+
+/// A movable joint between two bodies.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent_body: usize,
+    pub child_body: usize,
+    /// Pose of the joint (= child body) frame in the parent body frame at q = 0.
+    pub x_pj: Isometry3<f64>,
+    /// Joint axis in the joint frame (unit).
+    pub axis_j: Unit<Vector3<f64>>,
+    /// Position limits (rad or m); `None` for continuous joints.
+    pub limits: Option<(f64, f64)>,
+    /// Effort limit from the URDF (N m or N), informative.
+    pub effort: f64,
+    /// Velocity limit from the URDF (rad/s or m/s), informative.
+    pub velocity: f64,
+}
+
+/// A named frame (every URDF link) fixed on a body.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub name: String,
+    pub body: usize,
+    /// Pose of the frame in its body frame.
+    pub x_bf: Isometry3<f64>,
+}
+
+/// The machine: bodies, movable joints (in tree order, parents first) and frames.
+#[derive(Clone, Debug)]
+pub struct MachineModel {
+    pub name: String,
+    pub bodies: Vec<Body>,
+    pub joints: Vec<Joint>,
+    pub frames: Vec<Frame>,
+    /// `ancestors[b][j]`: movable joint j lies between the root and body b.
+    ancestors: Vec<Vec<bool>>,
+}
+
+impl MachineModel {
+    pub(crate) fn new(
+        name: String,
+        bodies: Vec<Body>,
+        joints: Vec<Joint>,
+        frames: Vec<Frame>,
+    ) -> Self {
+        let mut ancestors = vec![vec![false; joints.len()]; bodies.len()];
+        for b in 1..bodies.len() {
+            let j = bodies[b].joint.expect("non-root body without a joint");
+            let parent = joints[j].parent_body;
+            let mut row = ancestors[parent].clone();
+            row[j] = true;
+            ancestors[b] = row;
+        }
+        MachineModel {
+            name,
+            bodies,
+            joints,
+            frames,
+            ancestors,
+        }
+    }
+
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    pub fn frame(&self, name: &str) -> Option<&Frame> {
+        self.frames.iter().find(|f| f.name == name)
+    }
+
+    /// Whether joint `j` moves body `b`.
+    pub fn moves(&self, j: usize, b: usize) -> bool {
+        self.ancestors[b][j]
+    }
+
+    /// Pose of the joint motion for coordinate q: rotation about, or translation along, the axis.
+    pub fn joint_motion(&self, j: usize, q: f64) -> Isometry3<f64> {
+        let joint = &self.joints[j];
+        match joint.kind {
+            JointKind::Revolute | JointKind::Continuous => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&joint.axis_j, q),
+            ),
+            JointKind::Prismatic => Isometry3::from_parts(
+                Translation3::from(joint.axis_j.into_inner() * q),
+                UnitQuaternion::identity(),
+            ),
+        }
+    }
+
+    /// World poses of all bodies for joint coordinates q (root at the world origin).
+    pub fn body_poses(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        let mut x_wb = vec![Isometry3::identity(); self.bodies.len()];
+        for (j, joint) in self.joints.iter().enumerate() {
+            x_wb[joint.child_body] =
+                x_wb[joint.parent_body] * joint.x_pj * self.joint_motion(j, q[j]);
+        }
+        x_wb
+    }
+
+    /// World pose of a named frame, given body poses.
+    pub fn frame_pose(&self, frame: &Frame, x_wb: &[Isometry3<f64>]) -> Isometry3<f64> {
+        x_wb[frame.body] * frame.x_bf
+    }
+
+    /// World position and axis of joint j, given body poses.
+    pub fn joint_axis_world(
+        &self,
+        j: usize,
+        x_wb: &[Isometry3<f64>],
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let joint = &self.joints[j];
+        let x_wj = x_wb[joint.child_body];
+        (
+            x_wj.translation.vector,
+            x_wj.rotation * joint.axis_j.into_inner(),
+        )
+    }
+
+    /// ∂p/∂q_j for a world point p fixed on body b (zero if joint j does not move b).
+    pub fn point_jacobian_column(
+        &self,
+        j: usize,
+        b: usize,
+        p_w: &Vector3<f64>,
+        x_wb: &[Isometry3<f64>],
+    ) -> Vector3<f64> {
+        if !self.moves(j, b) {
+            return Vector3::zeros();
+        }
+        let (o_w, a_w) = self.joint_axis_world(j, x_wb);
+        match self.joints[j].kind {
+            JointKind::Revolute | JointKind::Continuous => a_w.cross(&(p_w - o_w)),
+            JointKind::Prismatic => a_w,
+        }
+    }
+
+    /// Generalized gravity force τ_g (N m or N) at q: the joint efforts gravity exerts, so that
+    /// a holding actuator must supply −τ_g. `g_w` is the gravity vector (m/s²).
+    pub fn gravity_torques(&self, q: &[f64], g_w: &Vector3<f64>) -> Vec<f64> {
+        let x_wb = self.body_poses(q);
+        (0..self.joints.len())
+            .map(|j| {
+                (1..self.bodies.len())
+                    .map(|b| {
+                        let body = &self.bodies[b];
+                        let c_w = x_wb[b] * nalgebra::Point3::from(body.p_bc_b);
+                        self.point_jacobian_column(j, b, &c_w.coords, &x_wb)
+                            .dot(&(g_w * body.mass_kg))
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// Total mechanical energy (kinetic + gravitational potential, J) at (q, qd), from the model
+    /// alone: kinetic energy from body Jacobians, potential relative to the root origin.
+    pub fn mechanical_energy(&self, q: &[f64], qd: &[f64], g_w: &Vector3<f64>) -> f64 {
+        let x_wb = self.body_poses(q);
+        let mut energy = 0.0;
+        for b in 1..self.bodies.len() {
+            let body = &self.bodies[b];
+            let c_w = (x_wb[b] * nalgebra::Point3::from(body.p_bc_b)).coords;
+            let mut v = Vector3::zeros();
+            let mut w = Vector3::zeros();
+            for j in 0..self.joints.len() {
+                if !self.moves(j, b) {
+                    continue;
+                }
+                let (o_w, a_w) = self.joint_axis_world(j, &x_wb);
+                match self.joints[j].kind {
+                    JointKind::Revolute | JointKind::Continuous => {
+                        v += a_w.cross(&(c_w - o_w)) * qd[j];
+                        w += a_w * qd[j];
+                    }
+                    JointKind::Prismatic => v += a_w * qd[j],
+                }
+            }
+            let r = x_wb[b].rotation.to_rotation_matrix();
+            let i_w = r.matrix() * body.inertia_c_b * r.matrix().transpose();
+            energy += 0.5 * body.mass_kg * v.norm_squared() + 0.5 * w.dot(&(i_w * w));
+            energy -= body.mass_kg * g_w.dot(&c_w);
+        }
+        energy
+    }
+}

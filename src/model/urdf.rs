@@ -1,0 +1,479 @@
+//! URDF → [`MachineModel`]. The only module that touches urdf-rs.
+//!
+//! urdf-rs accepts much that is not a machine (NaN or negative masses, zero axes, lower > upper,
+//! dangling parents, cycles, duplicate names) and aborts the process on deeply nested XML
+//! (REFERENCE §6). So the text's nesting depth is bounded before parsing, and the parsed robot is
+//! validated before it is converted; every error names the file and the link or joint.
+
+use std::collections::{HashMap, VecDeque};
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+
+use super::{Body, Frame, Joint, JointKind, MachineModel, Shape, ShapeKind};
+use crate::error::{Error, Result};
+
+/// Deepest XML element nesting accepted. A URDF needs about five levels; urdf-rs overflows its
+/// stack at about 15,000.
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// Reads and converts a URDF file.
+pub fn load_file(path: &Path) -> Result<MachineModel> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Urdf {
+        file: path.to_path_buf(),
+        msg: format!("cannot read: {e}"),
+    })?;
+    load_str(&text, path)
+}
+
+/// Converts URDF text; `file` names it in errors.
+pub fn load_str(text: &str, file: &Path) -> Result<MachineModel> {
+    let err = |msg: String| Error::Urdf {
+        file: file.to_path_buf(),
+        msg,
+    };
+    check_depth(text).map_err(err)?;
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| err(format!("not a valid URDF: {}", one_line(&e.to_string()))))?;
+    convert(&robot).map_err(err)
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Bounds the element nesting depth of XML text, skipping comments, declarations and CDATA.
+fn check_depth(text: &str) -> std::result::Result<(), String> {
+    let bytes = text.as_bytes();
+    let (mut i, mut depth, mut line) = (0usize, 0usize, 1usize);
+    while i < bytes.len() {
+        match bytes[i] {
+            b'\n' => line += 1,
+            b'<' => {
+                let rest = &text[i..];
+                let skip_to = |pat: &str| rest.find(pat).map(|k| k + pat.len());
+                let end = if rest.starts_with("<!--") {
+                    skip_to("-->")
+                } else if rest.starts_with("<![CDATA[") {
+                    skip_to("]]>")
+                } else {
+                    skip_to(">")
+                };
+                let Some(end) = end else {
+                    return Err(format!("unterminated markup at line {line}"));
+                };
+                let tag = &rest[..end];
+                if tag.starts_with("</") {
+                    depth = depth.saturating_sub(1);
+                } else if !(tag.starts_with("<?") || tag.starts_with("<!")) && !tag.ends_with("/>")
+                {
+                    depth += 1;
+                    if depth > MAX_XML_DEPTH {
+                        return Err(format!(
+                            "XML nesting deeper than {MAX_XML_DEPTH} elements at line {line}"
+                        ));
+                    }
+                }
+                line += tag.matches('\n').count();
+                i += end;
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    Ok(())
+}
+
+fn vec3(v: &urdf_rs::Vec3) -> Vector3<f64> {
+    Vector3::new(v.0[0], v.0[1], v.0[2])
+}
+
+fn finite3(v: &urdf_rs::Vec3) -> bool {
+    v.0.iter().all(|x| x.is_finite())
+}
+
+fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::from(vec3(&p.xyz)),
+        // URDF rpy: fixed-axis roll about x, pitch about y, yaw about z: R = Rz Ry Rx.
+        UnitQuaternion::from_euler_angles(p.rpy.0[0], p.rpy.0[1], p.rpy.0[2]),
+    )
+}
+
+fn inertia_matrix(i: &urdf_rs::Inertia) -> Matrix3<f64> {
+    Matrix3::new(
+        i.ixx, i.ixy, i.ixz, //
+        i.ixy, i.iyy, i.iyz, //
+        i.ixz, i.iyz, i.izz,
+    )
+}
+
+/// A link's own mass properties, validated: `None` for a massless frame (no `<inertial>`).
+fn link_inertial(
+    link: &urdf_rs::Link,
+) -> std::result::Result<Option<(f64, Isometry3<f64>, Matrix3<f64>)>, String> {
+    let inr = &link.inertial;
+    let name = &link.name;
+    let m = inr.mass.value;
+    let i = inertia_matrix(&inr.inertia);
+    if !m.is_finite() {
+        return Err(format!("link `{name}`: mass is not finite ({m})"));
+    }
+    if i.iter().any(|x| !x.is_finite()) || !finite3(&inr.origin.xyz) || !finite3(&inr.origin.rpy) {
+        return Err(format!("link `{name}`: inertial has a non-finite value"));
+    }
+    if m == 0.0 && i.iter().all(|x| *x == 0.0) {
+        return Ok(None);
+    }
+    if m <= 0.0 {
+        return Err(format!("link `{name}`: mass must be positive, got {m} kg"));
+    }
+    if i.cholesky().is_none() {
+        return Err(format!(
+            "link `{name}`: inertia is not positive definite (ixx={}, iyy={}, izz={}, ixy={}, ixz={}, iyz={})",
+            inr.inertia.ixx, inr.inertia.iyy, inr.inertia.izz, inr.inertia.ixy, inr.inertia.ixz, inr.inertia.iyz
+        ));
+    }
+    let e = i.symmetric_eigenvalues();
+    let (a, b, c) = (e[0], e[1], e[2]);
+    let tol = 1e-9 * (a + b + c);
+    if a + b < c - tol || a + c < b - tol || b + c < a - tol {
+        return Err(format!(
+            "link `{name}`: principal inertias {a:.6}, {b:.6}, {c:.6} kg m² violate the triangle inequality (no real body has them)"
+        ));
+    }
+    Ok(Some((m, pose(&inr.origin), i)))
+}
+
+fn shape(
+    geometry: &urdf_rs::Geometry,
+    origin: &urdf_rs::Pose,
+    what: &str,
+) -> std::result::Result<Shape, String> {
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    let kind = match geometry {
+        urdf_rs::Geometry::Box { size } => {
+            if !size.0.iter().all(|x| positive(*x)) {
+                return Err(format!(
+                    "{what}: box size must be positive, got {:?}",
+                    size.0
+                ));
+            }
+            ShapeKind::Box {
+                half_extents_m: vec3(size) * 0.5,
+            }
+        }
+        urdf_rs::Geometry::Cylinder { radius, length }
+        | urdf_rs::Geometry::Capsule { radius, length } => {
+            if !positive(*radius) || !positive(*length) {
+                return Err(format!("{what}: radius and length must be positive"));
+            }
+            if matches!(geometry, urdf_rs::Geometry::Cylinder { .. }) {
+                ShapeKind::Cylinder {
+                    radius_m: *radius,
+                    length_m: *length,
+                }
+            } else {
+                ShapeKind::Capsule {
+                    radius_m: *radius,
+                    length_m: *length,
+                }
+            }
+        }
+        urdf_rs::Geometry::Sphere { radius } => {
+            if !positive(*radius) {
+                return Err(format!("{what}: sphere radius must be positive"));
+            }
+            ShapeKind::Sphere { radius_m: *radius }
+        }
+        urdf_rs::Geometry::Mesh { filename, .. } => ShapeKind::Mesh {
+            filename: filename.clone(),
+        },
+    };
+    if !finite3(&origin.xyz) || !finite3(&origin.rpy) {
+        return Err(format!("{what}: origin has a non-finite value"));
+    }
+    Ok(Shape {
+        x_bs: pose(origin),
+        kind,
+        rgba: None,
+    })
+}
+
+/// Accumulates lumped mass properties of a body, in the body frame.
+#[derive(Default)]
+struct MassAcc {
+    parts: Vec<(f64, Vector3<f64>, Matrix3<f64>)>, // (mass, com, inertia about com) in body frame
+}
+
+impl MassAcc {
+    fn add(&mut self, x_bf: &Isometry3<f64>, m: f64, x_fi: &Isometry3<f64>, i_i: &Matrix3<f64>) {
+        let x_bi = x_bf * x_fi;
+        let r = x_bi.rotation.to_rotation_matrix();
+        self.parts.push((
+            m,
+            x_bi.translation.vector,
+            r.matrix() * i_i * r.matrix().transpose(),
+        ));
+    }
+
+    fn total(&self) -> (f64, Vector3<f64>, Matrix3<f64>) {
+        let m: f64 = self.parts.iter().map(|p| p.0).sum();
+        if m == 0.0 {
+            return (0.0, Vector3::zeros(), Matrix3::zeros());
+        }
+        let c = self.parts.iter().map(|p| p.1 * p.0).sum::<Vector3<f64>>() / m;
+        let i = self
+            .parts
+            .iter()
+            .fold(Matrix3::zeros(), |acc, (mi, ci, ii)| {
+                let d = ci - c;
+                acc + ii + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * *mi
+            });
+        (m, c, i)
+    }
+}
+
+fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, String> {
+    // Names.
+    let mut link_ix: HashMap<&str, usize> = HashMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        if link_ix.insert(l.name.as_str(), i).is_some() {
+            return Err(format!("link `{}` is defined twice", l.name));
+        }
+    }
+    if robot.links.is_empty() {
+        return Err("the robot has no links".into());
+    }
+    let mut joint_names: HashMap<&str, ()> = HashMap::new();
+    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+    for (ji, j) in robot.joints.iter().enumerate() {
+        let name = &j.name;
+        if joint_names.insert(name.as_str(), ()).is_some() {
+            return Err(format!("joint `{name}` is defined twice"));
+        }
+        let p = *link_ix.get(j.parent.link.as_str()).ok_or_else(|| {
+            format!(
+                "joint `{name}`: parent link `{}` does not exist",
+                j.parent.link
+            )
+        })?;
+        let c = *link_ix.get(j.child.link.as_str()).ok_or_else(|| {
+            format!(
+                "joint `{name}`: child link `{}` does not exist",
+                j.child.link
+            )
+        })?;
+        if p == c {
+            return Err(format!(
+                "joint `{name}`: link `{}` is its own parent (a cycle)",
+                j.parent.link
+            ));
+        }
+        if let Some(other) = parent_joint[c] {
+            return Err(format!(
+                "joint `{name}`: link `{}` already has parent joint `{}` (a link has one parent; a loop is not a tree)",
+                j.child.link, robot.joints[other].name
+            ));
+        }
+        parent_joint[c] = Some(ji);
+        children[p].push(ji);
+        if !finite3(&j.origin.xyz) || !finite3(&j.origin.rpy) {
+            return Err(format!("joint `{name}`: origin has a non-finite value"));
+        }
+        use urdf_rs::JointType as T;
+        match j.joint_type {
+            T::Fixed => {}
+            T::Revolute | T::Continuous | T::Prismatic => {
+                let a = vec3(&j.axis.xyz);
+                if !finite3(&j.axis.xyz) || a.norm() < 1e-9 {
+                    return Err(format!("joint `{name}`: axis {:?} is zero or not finite", j.axis.xyz.0));
+                }
+                if j.joint_type != T::Continuous {
+                    let (lo, hi) = (j.limit.lower, j.limit.upper);
+                    if !lo.is_finite() || !hi.is_finite() {
+                        return Err(format!("joint `{name}`: limits must be finite, got {lo}..{hi}"));
+                    }
+                    if lo > hi {
+                        return Err(format!("joint `{name}`: lower limit {lo} is above upper limit {hi}"));
+                    }
+                    if lo == 0.0 && hi == 0.0 {
+                        return Err(format!(
+                            "joint `{name}`: a {:?} joint needs a <limit> with lower < upper",
+                            j.joint_type
+                        ));
+                    }
+                }
+            }
+            ref other => {
+                return Err(format!(
+                    "joint `{name}`: type {other:?} is not supported (revolute, continuous, prismatic, fixed)"
+                ))
+            }
+        }
+    }
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&i| parent_joint[i].is_none())
+        .collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] => return Err("every link has a parent: the joints form a cycle".into()),
+        many => {
+            let names: Vec<&str> = many.iter().map(|&i| robot.links[i].name.as_str()).collect();
+            return Err(format!(
+                "more than one root link ({}): the links must form one tree",
+                names.join(", ")
+            ));
+        }
+    };
+
+    // Walk the tree breadth first from the root (parents before children, URDF order among
+    // siblings), lumping links on fixed joints into their parent's body.
+    let mut body_of = vec![usize::MAX; robot.links.len()];
+    let mut x_bf_of = vec![Isometry3::identity(); robot.links.len()];
+    let mut bodies_acc: Vec<MassAcc> = vec![MassAcc::default()];
+    let mut body_link: Vec<usize> = vec![root];
+    let mut body_joint: Vec<Option<usize>> = vec![None];
+    let mut joints: Vec<Joint> = Vec::new();
+    body_of[root] = 0;
+    let mut queue = VecDeque::from([root]);
+    let mut visited = 1usize;
+    while let Some(l) = queue.pop_front() {
+        for &ji in &children[l] {
+            let j = &robot.joints[ji];
+            let c = link_ix[j.child.link.as_str()];
+            let x_pj = x_bf_of[l] * pose(&j.origin); // joint frame in the parent body's frame
+            if j.joint_type == urdf_rs::JointType::Fixed {
+                body_of[c] = body_of[l];
+                x_bf_of[c] = x_pj;
+            } else {
+                let b = bodies_acc.len();
+                bodies_acc.push(MassAcc::default());
+                body_link.push(c);
+                body_joint.push(Some(joints.len()));
+                body_of[c] = b;
+                let kind = match j.joint_type {
+                    urdf_rs::JointType::Revolute => JointKind::Revolute,
+                    urdf_rs::JointType::Continuous => JointKind::Continuous,
+                    _ => JointKind::Prismatic,
+                };
+                joints.push(Joint {
+                    name: j.name.clone(),
+                    kind,
+                    parent_body: body_of[l],
+                    child_body: b,
+                    x_pj,
+                    axis_j: Unit::new_normalize(vec3(&j.axis.xyz)),
+                    limits: (kind != JointKind::Continuous)
+                        .then_some((j.limit.lower, j.limit.upper)),
+                    effort: j.limit.effort,
+                    velocity: j.limit.velocity,
+                });
+            }
+            visited += 1;
+            queue.push_back(c);
+        }
+    }
+    if visited != robot.links.len() {
+        return Err("the joints form a cycle: some links cannot be reached from the root".into());
+    }
+
+    let mut collisions: Vec<Vec<Shape>> = vec![Vec::new(); bodies_acc.len()];
+    let mut visuals: Vec<Vec<Shape>> = vec![Vec::new(); bodies_acc.len()];
+    let materials: HashMap<&str, [f64; 4]> = robot
+        .materials
+        .iter()
+        .filter_map(|m| m.color.as_ref().map(|c| (m.name.as_str(), c.rgba.0)))
+        .collect();
+    for (li, link) in robot.links.iter().enumerate() {
+        let b = body_of[li];
+        if let Some((m, x_fi, i)) = link_inertial(link)? {
+            bodies_acc[b].add(&x_bf_of[li], m, &x_fi, &i);
+        }
+        for (k, c) in link.collision.iter().enumerate() {
+            let mut s = shape(
+                &c.geometry,
+                &c.origin,
+                &format!("link `{}` collision {k}", link.name),
+            )?;
+            s.x_bs = x_bf_of[li] * s.x_bs;
+            collisions[b].push(s);
+        }
+        for (k, v) in link.visual.iter().enumerate() {
+            let mut s = shape(
+                &v.geometry,
+                &v.origin,
+                &format!("link `{}` visual {k}", link.name),
+            )?;
+            s.x_bs = x_bf_of[li] * s.x_bs;
+            s.rgba = v.material.as_ref().and_then(|m| {
+                m.color
+                    .as_ref()
+                    .map(|c| c.rgba.0)
+                    .or_else(|| materials.get(m.name.as_str()).copied())
+            });
+            visuals[b].push(s);
+        }
+    }
+
+    let mut bodies = Vec::with_capacity(bodies_acc.len());
+    for (b, acc) in bodies_acc.iter().enumerate() {
+        let (m, c, i) = acc.total();
+        let name = robot.links[body_link[b]].name.clone();
+        if b > 0 && m <= 0.0 {
+            let jn = &joints[body_joint[b].unwrap()].name;
+            return Err(format!(
+                "link `{name}`: the body moved by joint `{jn}` has no mass (give it or a link fixed to it an <inertial>)"
+            ));
+        }
+        bodies.push(Body {
+            name,
+            joint: body_joint[b],
+            mass_kg: m,
+            p_bc_b: c,
+            inertia_c_b: i,
+            collisions: std::mem::take(&mut collisions[b]),
+            visuals: std::mem::take(&mut visuals[b]),
+        });
+    }
+    let frames = robot
+        .links
+        .iter()
+        .enumerate()
+        .map(|(li, l)| Frame {
+            name: l.name.clone(),
+            body: body_of[li],
+            x_bf: x_bf_of[li],
+        })
+        .collect();
+    Ok(MachineModel::new(
+        robot.name.clone(),
+        bodies,
+        joints,
+        frames,
+    ))
+}
+
+/// The URDF files shipped with boomlab, embedded so that the default scene runs anywhere.
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("hiab031.urdf", include_str!("../../urdf/hiab031.urdf")),
+    (
+        "linear_cylinder.urdf",
+        include_str!("../../urdf/linear_cylinder.urdf"),
+    ),
+];
+
+/// Loads a URDF by path; a path that does not exist but names a shipped URDF file loads the
+/// embedded copy (so the embedded default scene needs no files on disk).
+pub fn load_path_or_builtin(path: &Path) -> Result<MachineModel> {
+    if !path.exists() {
+        if let Some(name) = path.file_name().and_then(|n| n.to_str()) {
+            if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == name) {
+                return load_str(text, &PathBuf::from(format!("<builtin>/{name}")));
+            }
+        }
+    }
+    load_file(path)
+}

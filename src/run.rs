@@ -1,0 +1,75 @@
+//! `boomlab run`: a scene from file (or the embedded default) to `telemetry.csv` and
+//! `summary.json`. A run that fails mid-way still writes what it computed.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::scene::{self, SceneSource};
+use crate::sim::Sim;
+use crate::telemetry::{Recording, Summary};
+
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output folder (default `runs/<scene name>/`).
+    pub out_dir: Option<PathBuf>,
+    /// Overrides the scene's seed.
+    pub seed: Option<u64>,
+    /// `KEY=VALUE` overrides.
+    pub sets: Vec<String>,
+}
+
+/// What a run produced.
+pub struct RunOutcome {
+    pub out_dir: PathBuf,
+    pub summary: Summary,
+    pub recording: Recording,
+    /// The error that stopped the simulation, if any (the outputs are written regardless).
+    pub error: Option<Error>,
+}
+
+/// Loads, runs and writes a scene. `Err` means bad input (nothing was simulated).
+pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> {
+    let mut sets = opts.sets.clone();
+    if let Some(seed) = opts.seed {
+        sets.insert(0, format!("seed={seed}"));
+    }
+    let (scene, model) = scene::load(source, &sets)?;
+    let out_dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
+    let joints: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
+    let mut sim = Sim::new(&scene, model)?;
+    std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
+
+    let mut recording = Recording::default();
+    let start = Instant::now();
+    let result = sim.run(&mut recording);
+    let wall = start.elapsed().as_secs_f64();
+    let sim_time = sim.t_s;
+    let summary = Summary {
+        scene: scene.name.clone(),
+        seed: scene.seed,
+        sim_time_s: sim_time,
+        wall_time_s: wall,
+        realtime_factor: if wall > 0.0 {
+            sim_time / wall
+        } else {
+            f64::INFINITY
+        },
+        status: if result.is_ok() { "ok" } else { "error" }.into(),
+        error: result.as_ref().err().map(|e| e.to_string()),
+        control_ticks: recording.rows.len(),
+        physics_steps: sim.physics_steps,
+        joints: Summary::joints_from(&recording, &joints),
+    };
+    recording.write_csv(&out_dir.join("telemetry.csv"))?;
+    summary.write(&out_dir.join("summary.json"))?;
+    Ok(RunOutcome {
+        out_dir,
+        summary,
+        recording,
+        error: result.err(),
+    })
+}

@@ -1,0 +1,440 @@
+//! The fixed-rate loop that owns time.
+//!
+//! Each control tick (`rates.control_hz`) the valve commands are sampled and held (zero-order
+//! hold) and one telemetry row is emitted with the state at the start of the tick. Inside the
+//! tick, `physics_hz / control_hz` multibody steps run; before each, every cylinder reads its
+//! length and rate from the anchor points, integrates its hydraulics over the step (RK4 substeps,
+//! length moving at that rate) and applies its force equal and opposite on the two bodies. The
+//! pressures are thus integrated with the velocities the multibody step started from, and the
+//! multibody then moves under the new pressures: a symplectic-Euler-like coupling that adds no
+//! artificial damping to the hydraulic-mechanical mode.
+
+use nalgebra::{DMatrix, DVector, Point3, Vector3};
+
+use crate::error::{Error, Result};
+use crate::hydraulics::{Actuator, ActuatorState, CylinderForce};
+use crate::model::MachineModel;
+use crate::physics::{Physics, PhysicsOptions};
+use crate::scene::{Scene, Signal};
+use crate::telemetry::Sink;
+
+/// Joint rates beyond this are a numerical blow-up, not a boom (rad/s or m/s).
+pub const MAX_JOINT_RATE: f64 = 100.0;
+/// Chamber pressures beyond this multiple of the relief setting are a blow-up.
+pub const MAX_PRESSURE_OVER_RELIEF: f64 = 5.0;
+/// A cylinder further than this beyond its stroke ends is a blow-up (m).
+pub const MAX_OVERTRAVEL_M: f64 = 0.1;
+
+/// A point fixed on a model body.
+#[derive(Clone, Copy, Debug)]
+pub struct BodyPoint {
+    pub body: usize,
+    pub p_b: Vector3<f64>,
+}
+
+/// One valve-controlled cylinder placed between two anchors.
+#[derive(Clone, Debug)]
+pub struct ActuatorSlot {
+    pub name: String,
+    pub joint: usize,
+    pub act: Actuator,
+    pub base: BodyPoint,
+    pub rod: BodyPoint,
+    pub signals: Vec<Signal>,
+    pub state: ActuatorState,
+    pub force: CylinderForce,
+    /// Last command (normalised).
+    pub u: f64,
+    /// Pin-to-pin length (m) and its rate (m/s) at the last physics step.
+    pub length_m: f64,
+    pub rate_m_s: f64,
+    /// World positions of the base and rod pins at the last physics step.
+    pub p_base_w: Vector3<f64>,
+    pub p_rod_w: Vector3<f64>,
+}
+
+/// The simulation: model, scene, multibody and hydraulic state.
+pub struct Sim {
+    pub model: MachineModel,
+    pub scene: Scene,
+    physics: Physics,
+    pub actuators: Vec<ActuatorSlot>,
+    pub gravity_w: Vector3<f64>,
+    /// Simulated time (s).
+    pub t_s: f64,
+    pub physics_steps: u64,
+    pub steps_per_tick: usize,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    tip: BodyPoint,
+    /// Boom-plane origin, horizontal and vertical unit vectors (world).
+    plane: (Vector3<f64>, Vector3<f64>, Vector3<f64>),
+    columns: Vec<String>,
+    row: Vec<f64>,
+}
+
+fn body_point(model: &MachineModel, frame: &str) -> Option<BodyPoint> {
+    model.frame(frame).map(|f| BodyPoint {
+        body: f.body,
+        p_b: f.x_bf.translation.vector,
+    })
+}
+
+impl Sim {
+    /// Builds the simulation at the scene's initial pose, in static equilibrium.
+    pub fn new(scene: &Scene, model: MachineModel) -> Result<Sim> {
+        let input_err = |msg: String| Error::Input(format!("scene `{}`: {msg}", scene.name));
+        let q0 = scene.initial_positions(&model);
+        let gravity_w = Vector3::new(0.0, 0.0, -scene.physics.gravity_m_s2);
+        let dt = 1.0 / scene.rates.physics_hz;
+        let physics = Physics::new(
+            &model,
+            &PhysicsOptions {
+                dt_s: dt,
+                gravity_m_s2: gravity_w,
+                joint_limits: scene.physics.joint_limits,
+                solver_iterations: scene.physics.solver_iterations,
+                colliders: scene.physics.colliders,
+            },
+            &q0,
+        );
+        let mut actuators = Vec::new();
+        for (name, base_frame, rod_frame, params) in scene.actuators_resolved(&model) {
+            let joint = model.joint_index(&name).expect("validated joint");
+            let base = body_point(&model, &base_frame).ok_or_else(|| {
+                input_err(format!(
+                    "actuator `{name}`: no frame `{base_frame}` in the machine"
+                ))
+            })?;
+            let rod = body_point(&model, &rod_frame).ok_or_else(|| {
+                input_err(format!(
+                    "actuator `{name}`: no frame `{rod_frame}` in the machine"
+                ))
+            })?;
+            let (lo, hi) = model.joints[joint].limits.ok_or_else(|| {
+                input_err(format!(
+                    "actuator `{name}`: joint `{name}` has no limits to place the stroke in"
+                ))
+            })?;
+            let length_at = |qj: f64| {
+                let mut q = q0.clone();
+                q[joint] = qj;
+                anchor_length(&model, &q, &base, &rod)
+            };
+            let (l_lo, l_hi) = (length_at(lo), length_at(hi));
+            let (l_min, l_max) = (l_lo.min(l_hi), l_lo.max(l_hi));
+            if (l_max - l_min - params.stroke_m).abs() > 2e-3 {
+                return Err(input_err(format!(
+                    "actuator `{name}`: the limits of joint `{name}` ({lo}..{hi}) span a cylinder length of {:.1} mm, but its stroke is {:.1} mm",
+                    (l_max - l_min) * 1e3,
+                    params.stroke_m * 1e3
+                )));
+            }
+            let act = Actuator::new(
+                params,
+                scene.hydraulics.supply(),
+                scene.hydraulics.fluid(),
+                l_min,
+            );
+            actuators.push(ActuatorSlot {
+                name: name.clone(),
+                joint,
+                act,
+                base,
+                rod,
+                signals: scene.inputs.get(&name).cloned().unwrap_or_default(),
+                state: ActuatorState::default(),
+                force: CylinderForce::default(),
+                u: 0.0,
+                length_m: 0.0,
+                rate_m_s: 0.0,
+                p_base_w: Vector3::zeros(),
+                p_rod_w: Vector3::zeros(),
+            });
+        }
+        let tip = body_point(&model, &scene.output.tip_frame).expect("validated tip frame");
+        let plane_joint = scene
+            .output
+            .plane_joint
+            .as_ref()
+            .and_then(|n| model.joint_index(n))
+            .unwrap_or(0);
+        let x_wb = model.body_poses(&q0);
+        let (o_w, a_w) = model.joint_axis_world(plane_joint, &x_wb);
+        let up = -gravity_w.try_normalize(1e-12).unwrap_or(-Vector3::z());
+        let horizontal = up.cross(&a_w).try_normalize(1e-9).unwrap_or(Vector3::y());
+        let n = model.joints.len();
+        let mut sim = Sim {
+            steps_per_tick: (scene.rates.physics_hz / scene.rates.control_hz).round() as usize,
+            model,
+            scene: scene.clone(),
+            physics,
+            actuators,
+            gravity_w,
+            t_s: 0.0,
+            physics_steps: 0,
+            q: q0,
+            qd: vec![0.0; n],
+            qdd: vec![0.0; n],
+            tip,
+            plane: (o_w, horizontal, up),
+            columns: Vec::new(),
+            row: Vec::new(),
+        };
+        sim.columns = sim.make_columns();
+        sim.update_cylinder_kinematics();
+        if sim.scene.hydraulics.enabled {
+            sim.set_equilibrium_pressures().map_err(input_err)?;
+        }
+        Ok(sim)
+    }
+
+    /// Solves the chamber pressures that hold the initial pose: cylinder forces F with
+    /// Σ_c F_c ∂L_c/∂q_j = −τ_g,j (least squares), then each cylinder's pressures for its F.
+    fn set_equilibrium_pressures(&mut self) -> std::result::Result<(), String> {
+        let tau_g = self.model.gravity_torques(&self.q, &self.gravity_w);
+        let n = self.model.joints.len();
+        let m = self.actuators.len();
+        if m == 0 {
+            return Ok(());
+        }
+        let x_wb = self.model.body_poses(&self.q);
+        let mut g = DMatrix::zeros(n, m);
+        for (c, a) in self.actuators.iter().enumerate() {
+            let pb = (x_wb[a.base.body] * Point3::from(a.base.p_b)).coords;
+            let pr = (x_wb[a.rod.body] * Point3::from(a.rod.p_b)).coords;
+            let u = (pr - pb).normalize();
+            for j in 0..n {
+                let d = self.model.point_jacobian_column(j, a.rod.body, &pr, &x_wb)
+                    - self.model.point_jacobian_column(j, a.base.body, &pb, &x_wb);
+                g[(j, c)] = u.dot(&d);
+            }
+        }
+        let rhs = -DVector::from_vec(tau_g);
+        let forces = g
+            .clone()
+            .svd(true, true)
+            .solve(&rhs, 1e-12)
+            .map_err(|e| format!("cannot solve the initial equilibrium: {e}"))?;
+        let low = self.scene.hydraulics.initial_low_pressure_pa;
+        for (c, a) in self.actuators.iter_mut().enumerate() {
+            let (pa, pb) = a
+                .act
+                .equilibrium_pressures(forces[c], low)
+                .map_err(|e| format!("actuator `{}` at the initial pose: {e}", a.name))?;
+            a.state.pa_pa = pa;
+            a.state.pb_pa = pb;
+            a.force = a.act.force(&a.state, a.length_m, 0.0);
+        }
+        Ok(())
+    }
+
+    /// Telemetry column names.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    fn make_columns(&self) -> Vec<String> {
+        let mut c = vec!["t".to_string()];
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            let n = &joint.name;
+            c.extend([format!("{n}_q"), format!("{n}_qd"), format!("{n}_qdd")]);
+            if self.actuators.iter().any(|a| a.joint == j) {
+                for s in ["u", "spool", "pa", "pb", "cyl_len", "cyl_vel", "cyl_force"] {
+                    c.push(format!("{n}_{s}"));
+                }
+            }
+        }
+        c.extend(["tip_x".into(), "tip_y".into(), "energy_j".into()]);
+        c
+    }
+
+    /// The tip in the boom plane: (horizontal reach, height) from the plane joint (m).
+    pub fn tip_xy(&self) -> (f64, f64) {
+        let (p, _) = self.physics.point_state(self.tip.body, &self.tip.p_b);
+        let (o, h, up) = &self.plane;
+        ((p - o).dot(h), (p - o).dot(up))
+    }
+
+    /// Total mechanical energy of the multibody (J), from the physics bodies' state.
+    pub fn mechanical_energy(&self) -> f64 {
+        self.physics.mechanical_energy(&self.model)
+    }
+
+    fn fill_row(&mut self) {
+        let mut row = std::mem::take(&mut self.row);
+        row.clear();
+        row.push(self.t_s);
+        for j in 0..self.model.joints.len() {
+            row.extend([self.q[j], self.qd[j], self.qdd[j]]);
+            if let Some(a) = self.actuators.iter().find(|a| a.joint == j) {
+                row.extend([
+                    a.u,
+                    a.state.spool,
+                    a.state.pa_pa,
+                    a.state.pb_pa,
+                    a.length_m,
+                    a.rate_m_s,
+                    a.force.total_n,
+                ]);
+            }
+        }
+        let (x, y) = self.tip_xy();
+        row.extend([x, y, self.mechanical_energy()]);
+        self.row = row;
+    }
+
+    fn update_cylinder_kinematics(&mut self) {
+        for a in &mut self.actuators {
+            let (pb, vb) = self.physics.point_state(a.base.body, &a.base.p_b);
+            let (pr, vr) = self.physics.point_state(a.rod.body, &a.rod.p_b);
+            let d = pr - pb;
+            a.length_m = d.norm();
+            a.rate_m_s = d.dot(&(vr - vb)) / a.length_m;
+            a.p_base_w = pb;
+            a.p_rod_w = pr;
+        }
+    }
+
+    /// The open-loop command of an actuator's scene signals at time t (their sum, within ±1).
+    pub fn scene_command(a: &ActuatorSlot, t: f64) -> f64 {
+        a.signals
+            .iter()
+            .map(|s| s.value(t))
+            .sum::<f64>()
+            .clamp(-1.0, 1.0)
+    }
+
+    /// One multibody step with the held commands, staggered like leapfrog: the forces from the
+    /// pressures at t_n move the multibody to t_{n+1}; then the hydraulics integrate over
+    /// [t_n, t_{n+1}] with each cylinder moving at its exact mean rate (L_{n+1} − L_n)/h over
+    /// the step, and give the forces for the next step. Second order for the
+    /// hydraulic-mechanical mode, and the oil volumes balance the displacement exactly.
+    fn physics_step(&mut self) -> Result<()> {
+        let dt = self.physics.dt();
+        let substeps = self.scene.rates.hydraulic_substeps;
+        let hydraulics = self.scene.hydraulics.enabled;
+        self.physics.clear_forces();
+        for a in &self.actuators {
+            let f_w = (a.p_rod_w - a.p_base_w) / a.length_m * a.force.total_n;
+            self.physics
+                .add_force_at_point(a.rod.body, &f_w, &a.p_rod_w);
+            self.physics
+                .add_force_at_point(a.base.body, &-f_w, &a.p_base_w);
+        }
+        self.physics.step();
+        self.physics_steps += 1;
+        // qdd first holds the old rates, then their difference quotient (exact for the
+        // multibody's semi-implicit Euler step).
+        self.qdd.copy_from_slice(&self.qd);
+        self.physics.joint_positions(&mut self.q);
+        self.physics.joint_velocities(&mut self.qd);
+        for j in 0..self.q.len() {
+            self.qdd[j] = (self.qd[j] - self.qdd[j]) / dt;
+        }
+        let old_lengths: [f64; 8] =
+            std::array::from_fn(|i| self.actuators.get(i).map_or(0.0, |a| a.length_m));
+        self.update_cylinder_kinematics();
+        if hydraulics {
+            for (i, a) in self.actuators.iter_mut().enumerate() {
+                let l0 = if i < old_lengths.len() {
+                    old_lengths[i]
+                } else {
+                    a.length_m - a.rate_m_s * dt
+                };
+                let mean_rate = (a.length_m - l0) / dt;
+                a.act.step(&mut a.state, a.u, l0, mean_rate, dt, substeps);
+                a.force = a.act.force(&a.state, a.length_m, a.rate_m_s);
+            }
+        }
+        self.t_s = self.physics_steps as f64 * dt;
+        self.check_bounds()
+    }
+
+    /// Stops a run that has left the physical region, naming the time and the quantity.
+    fn check_bounds(&self) -> Result<()> {
+        let fail = |msg: String| Err(Error::Numerical { t_s: self.t_s, msg });
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            if !self.q[j].is_finite() || !self.qd[j].is_finite() {
+                return fail(format!(
+                    "joint `{}` state is not finite (numerical blow-up)",
+                    joint.name
+                ));
+            }
+            if self.qd[j].abs() > MAX_JOINT_RATE {
+                return fail(format!(
+                    "joint `{}` rate {:.3e} is beyond the physical bound {MAX_JOINT_RATE} (numerical blow-up)",
+                    joint.name, self.qd[j]
+                ));
+            }
+        }
+        // Detached cylinders (hydraulics off) follow the joints wherever they go.
+        let attached = if self.scene.hydraulics.enabled {
+            &self.actuators[..]
+        } else {
+            &[]
+        };
+        for a in attached {
+            let bound = MAX_PRESSURE_OVER_RELIEF * a.act.supply.relief_pressure_pa;
+            for (p, ch) in [(a.state.pa_pa, "A"), (a.state.pb_pa, "B")] {
+                if !p.is_finite() || p > bound {
+                    return fail(format!(
+                        "actuator `{}` chamber {ch} pressure {p:.3e} Pa is beyond the physical bound {bound:.3e} Pa (numerical blow-up)",
+                        a.name
+                    ));
+                }
+            }
+            let s = a.act.piston_position(a.length_m);
+            if !s.is_finite() || s < -MAX_OVERTRAVEL_M || s > a.act.cyl.stroke_m + MAX_OVERTRAVEL_M
+            {
+                return fail(format!(
+                    "actuator `{}` piston at {s:.4} m is beyond its end stops 0..{} m by more than {MAX_OVERTRAVEL_M} m (numerical blow-up)",
+                    a.name, a.act.cyl.stroke_m
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// One control tick: hold `u` (one per actuator), emit the row at the tick's start, step.
+    pub fn tick(&mut self, u: &[f64], sink: &mut dyn Sink) -> Result<()> {
+        for (a, &ui) in self.actuators.iter_mut().zip(u) {
+            a.u = ui.clamp(-1.0, 1.0);
+        }
+        self.fill_row();
+        sink.row(&self.row)?;
+        for _ in 0..self.steps_per_tick {
+            self.physics_step()?;
+        }
+        Ok(())
+    }
+
+    /// Number of control ticks in the scene's duration.
+    pub fn total_ticks(&self) -> usize {
+        (self.scene.duration_s * self.scene.rates.control_hz).round() as usize
+    }
+
+    /// Runs the scene's open-loop inputs for its whole duration.
+    pub fn run(&mut self, sink: &mut dyn Sink) -> Result<()> {
+        sink.begin(&self.columns)?;
+        let ticks = self.total_ticks();
+        let dt_c = 1.0 / self.scene.rates.control_hz;
+        let mut u = vec![0.0; self.actuators.len()];
+        for k in 0..ticks {
+            for (ui, a) in u.iter_mut().zip(&self.actuators) {
+                *ui = Self::scene_command(a, k as f64 * dt_c);
+            }
+            self.tick(&u, sink)?;
+        }
+        Ok(())
+    }
+}
+
+/// Pin-to-pin length of two anchors at joint coordinates q (m), from the model.
+pub fn anchor_length(model: &MachineModel, q: &[f64], a: &BodyPoint, b: &BodyPoint) -> f64 {
+    let x_wb = model.body_poses(q);
+    let pa = x_wb[a.body] * Point3::from(a.p_b);
+    let pb = x_wb[b.body] * Point3::from(b.p_b);
+    (pb - pa).norm()
+}

@@ -1,0 +1,166 @@
+//! Output at the edge: the loop emits one record per control tick into a [`Sink`]; sinks write
+//! CSV, keep the run in memory, or discard it.
+
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+/// Receives the telemetry of a run: the column names once, then one row per control tick.
+pub trait Sink {
+    fn begin(&mut self, columns: &[String]) -> Result<()>;
+    fn row(&mut self, values: &[f64]) -> Result<()>;
+}
+
+/// Discards everything (benchmarks, sweeps).
+pub struct NullSink;
+
+impl Sink for NullSink {
+    fn begin(&mut self, _: &[String]) -> Result<()> {
+        Ok(())
+    }
+    fn row(&mut self, _: &[f64]) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Keeps the whole run in memory, by row.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Sink for Recording {
+    fn begin(&mut self, columns: &[String]) -> Result<()> {
+        self.columns = columns.to_vec();
+        Ok(())
+    }
+    fn row(&mut self, values: &[f64]) -> Result<()> {
+        self.rows.push(values.to_vec());
+        Ok(())
+    }
+}
+
+impl Recording {
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// One column as a vector; panics on an unknown name (a test or internal error).
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let i = self
+            .index(name)
+            .unwrap_or_else(|| panic!("no telemetry column `{name}` in {:?}", self.columns));
+        self.rows.iter().map(|r| r[i]).collect()
+    }
+
+    /// Writes the recording as CSV: a header row, then one row per tick, numbers in Rust's
+    /// shortest round-trip form (so the same run gives the same bytes).
+    pub fn write_csv(&self, path: &Path) -> Result<()> {
+        let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+        let mut w = std::io::BufWriter::new(file);
+        let io = |e: std::io::Error| Error::io(path, e);
+        writeln!(w, "{}", self.columns.join(",")).map_err(io)?;
+        let mut line = String::with_capacity(16 * self.columns.len());
+        for row in &self.rows {
+            line.clear();
+            for (i, v) in row.iter().enumerate() {
+                if i > 0 {
+                    line.push(',');
+                }
+                use std::fmt::Write as _;
+                let _ = write!(line, "{v}");
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes()).map_err(io)?;
+        }
+        w.flush().map_err(io)
+    }
+}
+
+/// Per-joint figures of a run, in `summary.json`.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct JointSummary {
+    pub q_start_rad: f64,
+    pub q_end_rad: f64,
+    pub q_min_rad: f64,
+    pub q_max_rad: f64,
+    pub qd_max_abs_rad_s: f64,
+    /// Present for actuated joints.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub u_max_abs: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pa_max_pa: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pb_max_pa: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cyl_force_max_abs_n: Option<f64>,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub seed: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub realtime_factor: f64,
+    pub status: String,
+    pub error: Option<String>,
+    pub control_ticks: usize,
+    pub physics_steps: u64,
+    pub joints: std::collections::BTreeMap<String, JointSummary>,
+}
+
+impl Summary {
+    /// Joint figures from a recording's `J_*` columns.
+    pub fn joints_from(
+        rec: &Recording,
+        joints: &[String],
+    ) -> std::collections::BTreeMap<String, JointSummary> {
+        let mut out = std::collections::BTreeMap::new();
+        let max_abs = |name: &str| -> Option<f64> {
+            rec.index(name)
+                .map(|i| rec.rows.iter().map(|r| r[i].abs()).fold(0.0, f64::max))
+        };
+        let max = |name: &str| -> Option<f64> {
+            rec.index(name).map(|i| {
+                rec.rows
+                    .iter()
+                    .map(|r| r[i])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+        };
+        for j in joints {
+            let q = rec
+                .index(&format!("{j}_q"))
+                .map(|i| rec.rows.iter().map(|r| r[i]).collect::<Vec<_>>());
+            let Some(q) = q.filter(|q| !q.is_empty()) else {
+                continue;
+            };
+            out.insert(
+                j.clone(),
+                JointSummary {
+                    q_start_rad: q[0],
+                    q_end_rad: *q.last().unwrap(),
+                    q_min_rad: q.iter().copied().fold(f64::INFINITY, f64::min),
+                    q_max_rad: q.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                    qd_max_abs_rad_s: max_abs(&format!("{j}_qd")).unwrap_or(0.0),
+                    u_max_abs: max_abs(&format!("{j}_u")),
+                    pa_max_pa: max(&format!("{j}_pa")),
+                    pb_max_pa: max(&format!("{j}_pb")),
+                    cyl_force_max_abs_n: max_abs(&format!("{j}_cyl_force")),
+                },
+            );
+        }
+        out
+    }
+
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(self).expect("summary serialises");
+        std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))
+    }
+}

@@ -1,0 +1,170 @@
+<?xml version="1.0"?>
+<!--
+  HIAB 031 two-link hydraulic boom, as in Honkakorpi, Vihonen, Mattila, "MEMS-based State Feedback
+  Control of Multi-Body Hydraulic Manipulator" (shared/seeds/002_…, Fig. 3 and Sect. III).
+
+  Frames (paper, Sect. II.A and Fig. 1): world Z up; each joint origin at the joint centre; each link
+  lies along its own +y axis; joints rotate about +x. Angle 0 = link 1 horizontal and link 2 in line
+  with link 1, so the joint angles are the paper's phi1 (lift) and phi2 (tilt). A positive angle
+  raises the link (+y towards +z). The knuckle configuration has phi2 < 0 (jib below the lift boom).
+
+  Figures and their sources (REFERENCE.md = shared/REFERENCE.md):
+  - l1 = 1.6 m, l2 = 1.65 m, payload 475 kg: paper Fig. 3 (REFERENCE §1).
+  - link masses 160 / 140 kg (the cylinders' masses lumped in): REFERENCE §7 set A, inside the
+    25–55 kg boom-part masses plus cylinders of the public HIAB XS 031 model (REFERENCE §5).
+  - inertias: solid boxes of the visual size with those masses, I = m/12 (a^2 + b^2).
+  - payload inertia: a 475 kg steel cube, side (475/7850)^(1/3) = 0.392 m, I = m s^2 / 6.
+  - column 307 kg: REFERENCE §5 (the base is fixed; its mass does not enter the dynamics).
+  - lift-joint height 1.2 m above the column foot: a plausible column height, not from the paper.
+  - cylinder anchors: REFERENCE §7 set A (derived there from a feasibility model that meets
+    Table I; treated as a start, calibrated in the `identify` command).
+      lift: base pin 0.456 m out, 0.290 m below joint 1; rod pin 1.13 m along link 1.
+      tilt: base pin 0.328 m behind, 0.038 m below joint 2 on link 1; rod pin 1.06 m along link 2.
+  - joint limits: the angles at which each 545 mm stroke cylinder (paper Sect. III) is fully
+    retracted or extended, with retracted pin-to-pin lengths 1.000 m (lift) and 0.800 m (tilt):
+      lift: L(0.5198) = 1.000 m, L(1.7384) = 1.545 m;  tilt: L(-2.4650) = 0.800 m, L(-0.4881) = 1.345 m.
+    boomlab derives each cylinder's retracted length and stroke from these limits and checks the
+    stroke against the scene's 545 mm.
+-->
+<robot name="hiab031">
+  <material name="column_grey"><color rgba="0.35 0.35 0.38 1"/></material>
+  <material name="hiab_red"><color rgba="0.75 0.10 0.10 1"/></material>
+  <material name="payload_steel"><color rgba="0.55 0.57 0.60 1"/></material>
+
+  <link name="base_link">
+    <inertial>
+      <origin xyz="0 0 0.6" rpy="0 0 0"/>
+      <mass value="307"/>
+      <inertia ixx="39.1" ixy="0" ixz="0" iyy="39.1" iyz="0" izz="4.6"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0.6" rpy="0 0 0"/>
+      <geometry><box size="0.30 0.30 1.20"/></geometry>
+      <material name="column_grey"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0.30 0.91" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.32 0.10"/></geometry>
+      <material name="column_grey"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.6" rpy="0 0 0"/>
+      <geometry><box size="0.30 0.30 1.20"/></geometry>
+    </collision>
+  </link>
+
+  <!-- Joint 1 (lift): at the column top. -->
+  <joint name="lift" type="revolute">
+    <origin xyz="0 0 1.2" rpy="0 0 0"/>
+    <parent link="base_link"/>
+    <child link="link1"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="0.5198" upper="1.7384" effort="60000" velocity="1.5"/>
+  </joint>
+
+  <link name="link1">
+    <inertial>
+      <origin xyz="0 0.8 0" rpy="0 0 0"/>
+      <mass value="160"/>
+      <inertia ixx="34.97" ixy="0" ixz="0" iyy="1.367" iyz="0" izz="34.67"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0.8 0" rpy="0 0 0"/>
+      <geometry><box size="0.20 1.60 0.25"/></geometry>
+      <material name="hiab_red"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.09" length="0.24"/></geometry>
+      <material name="hiab_red"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0.8 0" rpy="0 0 0"/>
+      <geometry><box size="0.20 1.60 0.25"/></geometry>
+    </collision>
+  </link>
+
+  <!-- Joint 2 (tilt): at the end of link 1. -->
+  <joint name="tilt" type="revolute">
+    <origin xyz="0 1.6 0" rpy="0 0 0"/>
+    <parent link="link1"/>
+    <child link="link2"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-2.4650" upper="-0.4881" effort="40000" velocity="1.5"/>
+  </joint>
+
+  <link name="link2">
+    <inertial>
+      <origin xyz="0 0.75 0" rpy="0 0 0"/>
+      <mass value="140"/>
+      <inertia ixx="32.23" ixy="0" ixz="0" iyy="0.765" iyz="0" izz="32.06"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0.825 0" rpy="0 0 0"/>
+      <geometry><box size="0.16 1.65 0.20"/></geometry>
+      <material name="hiab_red"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.08" length="0.22"/></geometry>
+      <material name="hiab_red"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0.825 0" rpy="0 0 0"/>
+      <geometry><box size="0.16 1.65 0.20"/></geometry>
+    </collision>
+  </link>
+
+  <!-- The 475 kg payload, rigidly at the tip (paper Fig. 3); the tip point P(x, y) is this frame. -->
+  <joint name="payload_mount" type="fixed">
+    <origin xyz="0 1.65 0" rpy="0 0 0"/>
+    <parent link="link2"/>
+    <child link="payload"/>
+  </joint>
+
+  <link name="payload">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="475"/>
+      <inertia ixx="12.17" ixy="0" ixz="0" iyy="12.17" iyz="0" izz="12.17"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.392 0.392 0.392"/></geometry>
+      <material name="payload_steel"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.392 0.392 0.392"/></geometry>
+    </collision>
+  </link>
+
+  <!-- Cylinder anchor frames: massless links on fixed joints (the pins). -->
+  <joint name="lift_cyl_base_mount" type="fixed">
+    <origin xyz="0 0.456 0.910" rpy="0 0 0"/>
+    <parent link="base_link"/>
+    <child link="lift_cyl_base"/>
+  </joint>
+  <link name="lift_cyl_base"/>
+
+  <joint name="lift_cyl_rod_mount" type="fixed">
+    <origin xyz="0 1.13 0" rpy="0 0 0"/>
+    <parent link="link1"/>
+    <child link="lift_cyl_rod"/>
+  </joint>
+  <link name="lift_cyl_rod"/>
+
+  <joint name="tilt_cyl_base_mount" type="fixed">
+    <origin xyz="0 1.272 -0.038" rpy="0 0 0"/>
+    <parent link="link1"/>
+    <child link="tilt_cyl_base"/>
+  </joint>
+  <link name="tilt_cyl_base"/>
+
+  <joint name="tilt_cyl_rod_mount" type="fixed">
+    <origin xyz="0 1.06 0" rpy="0 0 0"/>
+    <parent link="link2"/>
+    <child link="tilt_cyl_rod"/>
+  </joint>
+  <link name="tilt_cyl_rod"/>
+</robot>
