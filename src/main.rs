@@ -53,6 +53,20 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Measure the plant's speed on a scene, headless (real-time factor, µs per physics step).
+    Bench {
+        /// Scene [default: the embedded default scene].
+        scene: Option<PathBuf>,
+        /// Number of timed runs (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Overrides, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Validate a scene or a URDF without running it.
     Check {
         /// A scene (.toml) or a URDF (.urdf).
@@ -197,6 +211,24 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                     id.halt_pos.1,
                     id.halt_neg.0,
                     id.halt_neg.1
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench {
+            scene,
+            repeat,
+            json,
+            sets,
+        } => {
+            let src = source(&scene)?;
+            let r = boomlab::bench::bench(&src, &sets, repeat)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&r).expect("json"));
+            } else {
+                println!(
+                    "{}: {:.1} s simulated, {} physics steps; median of {} runs: {:.4} s wall, {:.0}x real time (best {:.0}x), {:.2} us per physics step",
+                    r.scene, r.sim_time_s, r.physics_steps, r.repeats, r.wall_time_s, r.realtime_factor, r.best_realtime_factor, r.us_per_physics_step
                 );
             }
             Ok(ExitCode::SUCCESS)

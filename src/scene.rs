@@ -39,8 +39,8 @@ pub struct Scene {
     pub initial: Initial,
     #[serde(default)]
     pub hydraulics: Hydraulics,
-    /// Valve-controlled cylinders by joint name. Absent: one per joint J whose URDF has the
-    /// frames `J_cyl_base` and `J_cyl_rod`, with default parameters.
+    /// Valve-controlled cylinders by joint name: every joint J whose URDF has the frames
+    /// `J_cyl_base` and `J_cyl_rod` gets one with default parameters; an entry overrides them.
     #[serde(default)]
     pub actuators: BTreeMap<String, ActuatorScene>,
     /// Open-loop valve commands by joint name: the sum of the listed signals, clamped to ±1.
@@ -80,21 +80,33 @@ impl Default for Rates {
 pub struct PhysicsScene {
     /// Gravity along world −Z (m/s²).
     pub gravity_m_s2: f64,
-    /// Enforce the URDF joint limits as hard stops.
-    pub joint_limits: bool,
+    /// URDF joint limits as hard stops: `auto` on joints that no attached cylinder bounds (an
+    /// actuated joint stops where its cylinder bottoms out, on the cylinder's end stops), `on`
+    /// everywhere, `off` nowhere.
+    pub joint_limits: JointLimits,
     /// Rapier solver iterations.
     pub solver_iterations: usize,
-    /// Insert the URDF collision shapes into Rapier (contacts stay off).
+    /// Insert the URDF collision shapes into Rapier as parry colliders (contacts stay off; no
+    /// effect on the dynamics, about 5 % slower).
     pub colliders: bool,
+}
+
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum JointLimits {
+    #[default]
+    Auto,
+    On,
+    Off,
 }
 
 impl Default for PhysicsScene {
     fn default() -> Self {
         PhysicsScene {
             gravity_m_s2: 9.81,
-            joint_limits: true,
+            joint_limits: JointLimits::Auto,
             solver_iterations: 1,
-            colliders: true,
+            colliders: false,
         }
     }
 }
@@ -171,15 +183,28 @@ impl Hydraulics {
     }
 }
 
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActuatorScene {
+    /// false: this joint's cylinder is detached (the joint moves freely).
+    pub enabled: bool,
     /// URDF frame of the cylinder's base pin (default `<joint>_cyl_base`).
     pub base_frame: Option<String>,
     /// URDF frame of the rod pin (default `<joint>_cyl_rod`).
     pub rod_frame: Option<String>,
     /// Cylinder, valve, friction and cushion parameters.
     pub cylinder: CylinderParams,
+}
+
+impl Default for ActuatorScene {
+    fn default() -> Self {
+        ActuatorScene {
+            enabled: true,
+            base_frame: None,
+            rod_frame: None,
+            cylinder: CylinderParams::default(),
+        }
+    }
 }
 
 /// One component of an open-loop valve command.
@@ -449,40 +474,34 @@ fn one_line(s: &str) -> String {
 }
 
 impl Scene {
-    /// Actuators after defaults: (joint name, base frame, rod frame, parameters).
+    /// Actuators after defaults, in joint order: (joint name, base frame, rod frame,
+    /// parameters). A joint is actuated when its `actuators.<joint>` entry names its frames, or
+    /// when its URDF has the frames `<joint>_cyl_base` and `<joint>_cyl_rod`; an entry with
+    /// `enabled = false` detaches it.
     pub fn actuators_resolved(
         &self,
         model: &MachineModel,
     ) -> Vec<(String, String, String, CylinderParams)> {
-        let mut out = Vec::new();
-        if self.actuators.is_empty() {
-            for j in &model.joints {
-                let (b, r) = (
-                    format!("{}_cyl_base", j.name),
-                    format!("{}_cyl_rod", j.name),
-                );
-                if model.frame(&b).is_some() && model.frame(&r).is_some() {
-                    out.push((j.name.clone(), b, r, CylinderParams::default()));
-                }
-            }
-        } else {
-            // In joint order, so columns follow the machine.
-            for j in &model.joints {
-                if let Some(a) = self.actuators.get(&j.name) {
-                    out.push((
-                        j.name.clone(),
-                        a.base_frame
-                            .clone()
-                            .unwrap_or_else(|| format!("{}_cyl_base", j.name)),
-                        a.rod_frame
-                            .clone()
-                            .unwrap_or_else(|| format!("{}_cyl_rod", j.name)),
-                        a.cylinder.clone(),
-                    ));
-                }
-            }
-        }
-        out
+        let default = ActuatorScene::default();
+        model
+            .joints
+            .iter()
+            .filter_map(|j| {
+                let entry = self.actuators.get(&j.name);
+                let a = entry.unwrap_or(&default);
+                let base = a
+                    .base_frame
+                    .clone()
+                    .unwrap_or_else(|| format!("{}_cyl_base", j.name));
+                let rod = a
+                    .rod_frame
+                    .clone()
+                    .unwrap_or_else(|| format!("{}_cyl_rod", j.name));
+                let has_frames = model.frame(&base).is_some() && model.frame(&rod).is_some();
+                (a.enabled && (has_frames || entry.is_some()))
+                    .then(|| (j.name.clone(), base, rod, a.cylinder.clone()))
+            })
+            .collect()
     }
 
     /// Checks values and names against the machine; the message names the field.
@@ -529,7 +548,8 @@ impl Scene {
                 format!("field `{field}`: the machine has no movable joint `{name}`")
             })?;
             finite(*q, &field)?;
-            if let Some((lo, hi)) = model.joints[j].limits {
+            let limited = self.physics.joint_limits != JointLimits::Off || self.hydraulics.enabled;
+            if let (true, Some((lo, hi))) = (limited, model.joints[j].limits) {
                 if *q < lo || *q > hi {
                     return Err(format!(
                         "field `{field}`: {q} is outside the joint limits {lo}..{hi} of joint `{name}`"

@@ -460,8 +460,10 @@ impl Actuator {
             let k4 = self.derivatives(x, add(y, k3, h), l0 + v_m_s * h, v_m_s);
             let pmin = self.supply.min_pressure_pa;
             let next = |i: usize| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            s.pa_pa = next(0).max(pmin);
-            s.pb_pa = next(1).max(pmin);
+            // The floor; a NaN stays NaN so that the loop's bound check sees a blow-up.
+            let floor = |p: f64| if p < pmin { pmin } else { p };
+            s.pa_pa = floor(next(0));
+            s.pb_pa = floor(next(1));
             s.vol_in_a_m3 = next(2);
             s.vol_in_b_m3 = next(3);
         }

@@ -19,8 +19,8 @@ pub struct PhysicsOptions {
     pub dt_s: f64,
     /// Gravity vector in the world (m/s²).
     pub gravity_m_s2: Vector3<f64>,
-    /// Enforce the URDF joint limits (hard constraints).
-    pub joint_limits: bool,
+    /// Per joint: enforce its URDF limits as a hard constraint.
+    pub joint_limits: Vec<bool>,
     /// Rapier solver iterations (limits are the only constraints).
     pub solver_iterations: usize,
     /// Insert the URDF collision shapes as colliders (contacts between bodies stay off).
@@ -135,7 +135,7 @@ impl Physics {
         }
         let mut joint_handles = Vec::with_capacity(model.joints.len());
         let mut coord_index = Vec::with_capacity(model.joints.len());
-        for joint in &model.joints {
+        for (j, joint) in model.joints.iter().enumerate() {
             // Rapier's joint axis is the local X of the joint frames: rotate X onto the URDF axis.
             let align = UnitQuaternion::rotation_between(&Vector3::x(), &joint.axis_j)
                 .unwrap_or_else(|| {
@@ -153,7 +153,7 @@ impl Physics {
                 .local_frame1(iso_to_r(&frame1))
                 .local_frame2(iso_to_r(&frame2))
                 .build();
-            if let (true, Some((lo, hi))) = (opts.joint_limits, joint.limits) {
+            if let (Some(true), Some((lo, hi))) = (opts.joint_limits.get(j), joint.limits) {
                 data.set_limits(axis, [lo, hi]);
             }
             let handle = multibody_joints

@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::hydraulics::{Actuator, ActuatorState, CylinderForce};
 use crate::model::MachineModel;
 use crate::physics::{Physics, PhysicsOptions};
-use crate::scene::{Scene, Signal};
+use crate::scene::{JointLimits, Scene, Signal};
 use crate::telemetry::Sink;
 
 /// Joint rates beyond this are a numerical blow-up, not a boom (rad/s or m/s).
@@ -88,19 +88,31 @@ impl Sim {
         let q0 = scene.initial_positions(&model);
         let gravity_w = Vector3::new(0.0, 0.0, -scene.physics.gravity_m_s2);
         let dt = 1.0 / scene.rates.physics_hz;
+        let resolved = scene.actuators_resolved(&model);
+        let joint_limits = model
+            .joints
+            .iter()
+            .map(|j| match scene.physics.joint_limits {
+                JointLimits::On => true,
+                JointLimits::Off => false,
+                JointLimits::Auto => {
+                    !(scene.hydraulics.enabled && resolved.iter().any(|a| a.0 == j.name))
+                }
+            })
+            .collect();
         let physics = Physics::new(
             &model,
             &PhysicsOptions {
                 dt_s: dt,
                 gravity_m_s2: gravity_w,
-                joint_limits: scene.physics.joint_limits,
+                joint_limits,
                 solver_iterations: scene.physics.solver_iterations,
                 colliders: scene.physics.colliders,
             },
             &q0,
         );
         let mut actuators = Vec::new();
-        for (name, base_frame, rod_frame, params) in scene.actuators_resolved(&model) {
+        for (name, base_frame, rod_frame, params) in resolved {
             let joint = model.joint_index(&name).expect("validated joint");
             let base = body_point(&model, &base_frame).ok_or_else(|| {
                 input_err(format!(

@@ -1,0 +1,258 @@
+//! Rule: the command line runs scenes reproducibly and answers bad input with one clear line
+//! naming the file, field or time, exit code 2 (bad input) or 1 (a run that blew up), never a
+//! panic; a run that fails still writes what it computed.
+
+mod common;
+
+use std::process::{Command, Output};
+
+fn boomlab(args: &[&str]) -> Output {
+    Command::new(common::boomlab_bin())
+        .args(args)
+        .current_dir(common::repo())
+        .output()
+        .expect("boomlab runs")
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("boomlab-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+fn assert_bad_input(o: &Output, want: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "exit code for: {e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "one line: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+    for w in want {
+        assert!(e.contains(w), "expected `{w}` in: {e}");
+    }
+}
+
+#[test]
+fn the_default_run_writes_every_documented_column_and_field() {
+    let out = tmp("default");
+    let o = boomlab(&["run", "--out", out.to_str().unwrap(), "--no-record"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("telemetry.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let mut want = vec!["t", "tip_x", "tip_y", "energy_j"];
+    let per_joint = [
+        "q",
+        "qd",
+        "qdd",
+        "u",
+        "spool",
+        "pa",
+        "pb",
+        "cyl_len",
+        "cyl_vel",
+        "cyl_force",
+    ];
+    let cols: Vec<String> = ["lift", "tilt"]
+        .iter()
+        .flat_map(|j| per_joint.iter().map(move |c| format!("{j}_{c}")))
+        .collect();
+    want.extend(cols.iter().map(|s| s.as_str()));
+    for w in want {
+        assert!(header.contains(&w), "missing column {w}");
+    }
+    // One row per control tick (8 s at 500 Hz).
+    assert_eq!(csv.lines().count(), 1 + 4000);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for f in [
+        "scene",
+        "seed",
+        "sim_time_s",
+        "wall_time_s",
+        "realtime_factor",
+        "status",
+        "error",
+        "joints",
+    ] {
+        assert!(summary.get(f).is_some(), "summary lacks {f}");
+    }
+    assert_eq!(summary["status"], "ok");
+    assert!(summary["error"].is_null());
+    assert_eq!(summary["scene"], "hiab_valve_steps");
+    assert!(summary["joints"]["lift"]["pa_max_pa"].as_f64().unwrap() > 1e6);
+}
+
+#[test]
+fn the_same_scene_and_seed_give_byte_identical_telemetry() {
+    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    for d in [&a, &b] {
+        let o = boomlab(&[
+            "run",
+            "scenes/hiab_valve_steps.toml",
+            "--seed",
+            "7",
+            "--out",
+            d.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let (ta, tb) = (
+        std::fs::read(a.join("telemetry.csv")).unwrap(),
+        std::fs::read(b.join("telemetry.csv")).unwrap(),
+    );
+    assert!(ta.len() > 100_000);
+    assert!(ta == tb, "telemetry differs between identical runs");
+}
+
+#[test]
+fn bad_scenes_and_overrides_are_refused_with_one_line_and_exit_2() {
+    let d = tmp("bad");
+    let scene = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let good = std::fs::read_to_string(common::scene_path("hiab_valve_steps.toml"))
+        .unwrap()
+        .replace(
+            "../urdf/hiab031.urdf",
+            common::repo().join("urdf/hiab031.urdf").to_str().unwrap(),
+        );
+    let unknown = scene("unknown.toml", &format!("{good}\nflavour = 3\n"));
+    assert_bad_input(
+        &boomlab(&["run", &unknown]),
+        &["unknown.toml", "unknown field `flavour`"],
+    );
+    let typo = scene(
+        "typo.toml",
+        &good.replace("supply_pressure_pa", "supply_presure_pa"),
+    );
+    assert_bad_input(
+        &boomlab(&["check", &typo]),
+        &["typo.toml", "hydraulics", "supply_presure_pa"],
+    );
+    let broken = scene("broken.toml", "seed = [");
+    assert_bad_input(
+        &boomlab(&["run", &broken]),
+        &["broken.toml", "not valid TOML"],
+    );
+    assert_bad_input(
+        &boomlab(&["run", "no/such/scene.toml"]),
+        &["no/such/scene.toml", "cannot read"],
+    );
+    let noseed = scene("noseed.toml", &good.replace("seed = 1\n", ""));
+    assert_bad_input(&boomlab(&["run", &noseed]), &["noseed.toml", "seed"]);
+    let badurdf = scene(
+        "badurdf.toml",
+        &good.replace("hiab031.urdf", "missing.urdf"),
+    );
+    assert_bad_input(
+        &boomlab(&["run", &badurdf]),
+        &["missing.urdf", "cannot read"],
+    );
+
+    let run_set = |kv: &str| {
+        boomlab(&[
+            "run",
+            "scenes/hiab_valve_steps.toml",
+            "--set",
+            kv,
+            "--out",
+            d.to_str().unwrap(),
+        ])
+    };
+    assert_bad_input(
+        &run_set("hydraulics.supply_pressur_pa=1"),
+        &["hydraulics", "unknown field `supply_pressur_pa`"],
+    );
+    assert_bad_input(&run_set("duration_s=abc"), &["duration_s", "invalid type"]);
+    assert_bad_input(&run_set("duration_s=-1"), &["duration_s", "positive"]);
+    assert_bad_input(
+        &run_set("initial.positions.lift=3.0"),
+        &["initial.positions.lift", "outside the joint limits"],
+    );
+    assert_bad_input(
+        &run_set("initial.positions.slew=0.1"),
+        &["initial.positions.slew", "no movable joint `slew`"],
+    );
+    assert_bad_input(
+        &run_set("hydraulics.supply_pressure_pa=30e6"),
+        &["supply_pressure_pa", "above the relief"],
+    );
+    assert_bad_input(
+        &run_set("inputs.lift.7.value=1"),
+        &["--set inputs.lift.7.value", "out of range"],
+    );
+    assert_bad_input(
+        &run_set("rates.physics_hz=750"),
+        &["rates.physics_hz", "integer multiple"],
+    );
+    assert_bad_input(
+        &run_set("inputs.lift.0.kind=\"wobble\""),
+        &["inputs.lift", "unknown variant `wobble`"],
+    );
+    assert_bad_input(&run_set("novalue"), &["--set novalue", "KEY=VALUE"]);
+    assert_bad_input(
+        &run_set("actuators.lift.cylinder.stroke_m=0.6"),
+        &["actuator `lift`", "stroke is 600.0 mm"],
+    );
+}
+
+#[test]
+fn a_numerical_blow_up_stops_the_run_names_the_time_and_keeps_the_telemetry() {
+    let d = tmp("blowup");
+    // An absurdly stiff oil (1e13 Pa) integrated in one 2 ms RK4 step is unstable.
+    let o = boomlab(&[
+        "run",
+        "scenes/hiab_valve_steps.toml",
+        "--set",
+        "rates.hydraulic_substeps=1",
+        "--set",
+        "hydraulics.bulk_modulus_pa=1e13",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("error: t = ") && e.contains("numerical blow-up"),
+        "{e}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "error");
+    assert!(summary["error"].as_str().unwrap().starts_with("t = "));
+    let rows = std::fs::read_to_string(d.join("telemetry.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert!(rows >= 1 && rows < 4000, "{rows} rows written");
+}
+
+#[test]
+fn check_validates_scenes_and_urdfs() {
+    for f in [
+        "scenes/hiab_valve_steps.toml",
+        "scenes/hiab_passive_swing.toml",
+        "urdf/hiab031.urdf",
+        "urdf/linear_cylinder.urdf",
+    ] {
+        let o = boomlab(&["check", f]);
+        assert!(o.status.success(), "{f}: {}", stderr(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("ok"));
+    }
+    let d = tmp("checkurdf");
+    let p = d.join("zero_axis.urdf");
+    let text = std::fs::read_to_string(common::repo().join("urdf/hiab031.urdf"))
+        .unwrap()
+        .replacen(r#"<axis xyz="1 0 0"/>"#, r#"<axis xyz="0 0 0"/>"#, 2);
+    std::fs::write(&p, text).unwrap();
+    assert_bad_input(
+        &boomlab(&["check", p.to_str().unwrap()]),
+        &["zero_axis.urdf", "joint `lift`", "axis"],
+    );
+}

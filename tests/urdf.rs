@@ -1,0 +1,214 @@
+//! Rule: the URDF loader turns a valid tree into the exact reduced model (fixed joints lumped by
+//! the parallel-axis theorem) and rejects every malformed machine with an error that names the
+//! file and the link or joint, without a panic or an abort.
+
+mod common;
+
+use std::path::Path;
+
+use boomlab::model::urdf::{load_file, load_str};
+
+fn hiab_text() -> String {
+    std::fs::read_to_string(common::repo().join("urdf/hiab031.urdf")).unwrap()
+}
+
+fn err_of(text: &str) -> String {
+    match load_str(text, Path::new("bad.urdf")) {
+        Ok(_) => panic!("accepted a bad URDF"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn hiab031_has_the_papers_geometry_and_lumped_payload() {
+    let m = load_file(&common::repo().join("urdf/hiab031.urdf")).unwrap();
+    assert_eq!(m.joints.len(), 2);
+    assert_eq!(
+        (m.joints[0].name.as_str(), m.joints[1].name.as_str()),
+        ("lift", "tilt")
+    );
+    // l1 = 1.6 m (paper Fig. 3): the tilt joint sits 1.6 m along link 1's +y.
+    let t = m.joints[1].x_pj.translation.vector;
+    assert!((t - nalgebra::Vector3::new(0.0, 1.6, 0.0)).norm() < 1e-12);
+    // l2 = 1.65 m: the payload frame sits 1.65 m along link 2's +y.
+    let p = m.frame("payload").unwrap();
+    assert_eq!(p.body, 2);
+    assert!((p.x_bf.translation.vector - nalgebra::Vector3::new(0.0, 1.65, 0.0)).norm() < 1e-12);
+    // Body 2 = link 2 (140 kg, COM 0.75 m) + payload (475 kg at 1.65 m), lumped exactly.
+    let b2 = &m.bodies[2];
+    assert!((b2.mass_kg - 615.0).abs() < 1e-9);
+    let c = (140.0 * 0.75 + 475.0 * 1.65) / 615.0;
+    assert!((b2.p_bc_b.y - c).abs() < 1e-12);
+    let ixx = 32.23 + 140.0 * (0.75 - c).powi(2) + 12.17 + 475.0 * (1.65 - c).powi(2);
+    assert!(
+        (b2.inertia_c_b[(0, 0)] - ixx).abs() < 1e-9,
+        "{} vs {ixx}",
+        b2.inertia_c_b[(0, 0)]
+    );
+    // Axes along x; angle 0 = link 1 horizontal along +y (world Z up).
+    let x_wb = m.body_poses(&[0.0, 0.0]);
+    let tip = m.frame_pose(p, &x_wb).translation.vector;
+    assert!((tip - nalgebra::Vector3::new(0.0, 3.25, 1.2)).norm() < 1e-12);
+    let x_wb = m.body_poses(&[std::f64::consts::FRAC_PI_2, 0.0]);
+    let tip = m.frame_pose(p, &x_wb).translation.vector;
+    assert!(
+        (tip - nalgebra::Vector3::new(0.0, 0.0, 1.2 + 3.25)).norm() < 1e-12,
+        "positive lift raises the boom"
+    );
+}
+
+#[test]
+fn joint_limits_are_where_the_545_mm_strokes_end_and_contain_the_default_path() {
+    let m = load_file(&common::repo().join("urdf/hiab031.urdf")).unwrap();
+    let len = |joint: usize, q: f64| {
+        let mut qs = vec![1.13, -1.53];
+        qs[joint] = q;
+        let x = m.body_poses(&qs);
+        let name = m.joints[joint].name.clone();
+        let a = m
+            .frame_pose(m.frame(&format!("{name}_cyl_base")).unwrap(), &x)
+            .translation
+            .vector;
+        let b = m
+            .frame_pose(m.frame(&format!("{name}_cyl_rod")).unwrap(), &x)
+            .translation
+            .vector;
+        (b - a).norm()
+    };
+    for (j, retracted) in [(0, 1.000), (1, 0.800)] {
+        let (lo, hi) = m.joints[j].limits.unwrap();
+        let (a, b) = (len(j, lo), len(j, hi));
+        assert!(
+            (a.min(b) - retracted).abs() < 5e-4,
+            "joint {j}: retracted {}",
+            a.min(b)
+        );
+        assert!(
+            (a.max(b) - a.min(b) - 0.545).abs() < 5e-4,
+            "joint {j}: stroke {}",
+            a.max(b) - a.min(b)
+        );
+    }
+    // The default path's corners (IK, knuckle configuration) lie inside the limits with margin
+    // for the 25 mm cushions.
+    for (lift, tilt) in [
+        (1.2087, -1.9354),
+        (0.7915, -1.2555),
+        (0.9334, -0.9854),
+        (1.4478, -1.6852),
+    ] {
+        for (j, q) in [(0, lift), (1, tilt)] {
+            let (lo, hi) = m.joints[j].limits.unwrap();
+            let l = len(j, q);
+            let (la, lb) = (len(j, lo).min(len(j, hi)), len(j, lo).max(len(j, hi)));
+            assert!(q > lo && q < hi);
+            assert!(
+                l > la + 0.025 && l < lb - 0.025,
+                "joint {j} at {q}: cylinder {l} in {la}..{lb}"
+            );
+        }
+    }
+}
+
+#[test]
+fn each_malformed_urdf_gives_an_error_naming_the_element() {
+    let base = hiab_text();
+    let cases: Vec<(String, &str)> = vec![
+        (base.replacen(r#"<mass value="160"/>"#, r#"<mass value="NaN"/>"#, 1), "link `link1`: mass is not finite"),
+        (base.replacen(r#"<mass value="160"/>"#, r#"<mass value="-5"/>"#, 1), "link `link1`: mass must be positive"),
+        (
+            base.replacen(r#"ixx="34.97""#, r#"ixx="-1""#, 1),
+            "link `link1`: inertia is not positive definite",
+        ),
+        (
+            base.replacen(r#"ixx="34.97""#, r#"ixx="80""#, 1),
+            "link `link1`: principal inertias",
+        ),
+        (
+            base.replacen(r#"<axis xyz="1 0 0"/>"#, r#"<axis xyz="0 0 0"/>"#, 1),
+            "joint `lift`: axis",
+        ),
+        (
+            base.replacen(r#"lower="0.5198" upper="1.7384""#, r#"lower="1.7384" upper="0.5198""#, 1),
+            "joint `lift`: lower limit 1.7384 is above upper limit 0.5198",
+        ),
+        (
+            base.replacen(r#"<parent link="link1"/>
+    <child link="link2"/>"#, r#"<parent link="nope"/>
+    <child link="link2"/>"#, 1),
+            "joint `tilt`: parent link `nope` does not exist",
+        ),
+        (
+            base.replacen(r#"<child link="payload"/>"#, r#"<child link="ghost"/>"#, 1),
+            "joint `payload_mount`: child link `ghost` does not exist",
+        ),
+        (
+            base.replacen("</robot>", "<link name=\"link1\"/></robot>", 1),
+            "link `link1` is defined twice",
+        ),
+        (
+            base.replacen(
+                "</robot>",
+                r#"<joint name="tilt" type="fixed"><parent link="link2"/><child link="orphan"/></joint><link name="orphan"/></robot>"#,
+                1,
+            ),
+            "joint `tilt` is defined twice",
+        ),
+        (
+            base.replacen(
+                "</robot>",
+                r#"<joint name="loop" type="fixed"><parent link="payload"/><child link="base_link"/></joint></robot>"#,
+                1,
+            ),
+            "cycle",
+        ),
+        (
+            base.replacen(
+                "</robot>",
+                r#"<joint name="loop" type="fixed"><parent link="payload"/><child link="link1"/></joint></robot>"#,
+                1,
+            ),
+            "joint `loop`: link `link1` already has parent joint `lift`",
+        ),
+        (
+            base.replacen("</robot>", "<link name=\"orphan\"/></robot>", 1),
+            "more than one root link (base_link, orphan)",
+        ),
+        (
+            base.replacen(r#"type="revolute">
+    <origin xyz="0 1.6 0""#, r#"type="floating">
+    <origin xyz="0 1.6 0""#, 1),
+            "joint `tilt`: type Floating is not supported",
+        ),
+        ("<robot name=\"x\"><link name=\"a\"".to_string(), "bad.urdf"),
+        ("this is not xml".to_string(), "not a valid URDF"),
+    ];
+    for (text, want) in cases {
+        let e = err_of(&text);
+        assert!(
+            e.starts_with("bad.urdf: "),
+            "error does not name the file: {e}"
+        );
+        assert!(e.contains(want), "expected `{want}` in: {e}");
+        assert!(!e.contains('\n'), "not one line: {e}");
+    }
+}
+
+#[test]
+fn deeply_nested_xml_is_refused_before_urdf_rs_can_overflow_its_stack() {
+    let depth = 20_000;
+    let text = format!(
+        "<robot name=\"deep\">{}{}</robot>",
+        "<a>".repeat(depth),
+        "</a>".repeat(depth)
+    );
+    let e = err_of(&text);
+    assert!(e.contains("nesting deeper than 64"), "{e}");
+    // Comments and self-closing elements do not count as nesting.
+    let ok = hiab_text().replacen(
+        "<robot name=\"hiab031\">",
+        "<robot name=\"hiab031\"><!-- <a><b><c> --><x/>",
+        1,
+    );
+    assert!(load_str(&ok, Path::new("ok.urdf")).is_ok());
+}
