@@ -18,6 +18,9 @@ pub const DEFAULT_SCENE_TEXT: &str = include_str!("../scenes/hiab_valve_steps.to
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
+    /// The file the scene came from (set by [`load`]; names it in errors).
+    #[serde(skip)]
+    pub file: PathBuf,
     /// Name of the run (default: the file stem); the default output folder is `runs/<name>/`.
     #[serde(default)]
     pub name: String,
@@ -451,6 +454,7 @@ pub fn load(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineMode
             scene_err(format!("field `{path}`: {inner}"))
         }
     })?;
+    scene.file = source.path.clone();
     if scene.name.is_empty() {
         scene.name = source
             .path

@@ -196,6 +196,18 @@ fn bad_scenes_and_overrides_are_refused_with_one_line_and_exit_2() {
     );
     assert_bad_input(&run_set("novalue"), &["--set novalue", "KEY=VALUE"]);
     assert_bad_input(
+        &run_set("hydraulics.bulk_modulus_pa=1e13"),
+        &["rates.physics_hz", "oil-spring mode"],
+    );
+    assert_bad_input(
+        &run_set("actuators.tilt.cylinder.valve.laminar_dp_pa=100"),
+        &[
+            "hiab_valve_steps.toml",
+            "rates.hydraulic_substeps",
+            "actuator `tilt`",
+        ],
+    );
+    assert_bad_input(
         &run_set("actuators.lift.cylinder.stroke_m=0.6"),
         &["actuator `lift`", "stroke is 600.0 mm"],
     );
@@ -204,14 +216,12 @@ fn bad_scenes_and_overrides_are_refused_with_one_line_and_exit_2() {
 #[test]
 fn a_numerical_blow_up_stops_the_run_names_the_time_and_keeps_the_telemetry() {
     let d = tmp("blowup");
-    // An absurdly stiff oil (1e13 Pa) integrated in one 2 ms RK4 step is unstable.
+    // A passive boom under 300 g swings beyond the physical bound on joint rates.
     let o = boomlab(&[
         "run",
-        "scenes/hiab_valve_steps.toml",
+        "scenes/hiab_passive_swing.toml",
         "--set",
-        "rates.hydraulic_substeps=1",
-        "--set",
-        "hydraulics.bulk_modulus_pa=1e13",
+        "physics.gravity_m_s2=3000",
         "--out",
         d.to_str().unwrap(),
     ]);

@@ -1,45 +1,15 @@
 //! Rule: with the hydraulics off the boom is a conservative double pendulum: its mechanical
 //! energy stays constant, and Rapier's multibody follows an independent integration of the same
-//! URDF (Lagrangian dynamics M(q)q̈ + C(q, q̇)q̇ = τ_g(q), built from the model's Jacobians and
-//! integrated by RK4 at a fine step).
+//! URDF (Lagrangian dynamics M(q)q̈ + C(q, q̇)q̇ = τ_g(q), M from the model's body Jacobians, C
+//! by differentiating M, integrated by RK4 at a fine step).
 
 mod common;
 
-use boomlab::model::{JointKind, MachineModel};
-use nalgebra::{DMatrix, DVector, Point3, Vector3};
+use boomlab::model::MachineModel;
+use nalgebra::{DMatrix, DVector, Vector3};
 
-/// Joint-space mass matrix from body Jacobians at the centres of mass.
 fn mass_matrix(m: &MachineModel, q: &[f64]) -> DMatrix<f64> {
-    let n = m.joints.len();
-    let x_wb = m.body_poses(q);
-    let mut mm = DMatrix::zeros(n, n);
-    for b in 1..m.bodies.len() {
-        let body = &m.bodies[b];
-        let c = (x_wb[b] * Point3::from(body.p_bc_b)).coords;
-        let r = x_wb[b].rotation.to_rotation_matrix();
-        let i_w = r.matrix() * body.inertia_c_b * r.matrix().transpose();
-        let mut jv = vec![Vector3::zeros(); n];
-        let mut jw = vec![Vector3::zeros(); n];
-        for j in 0..n {
-            if !m.moves(j, b) {
-                continue;
-            }
-            let (o, a) = m.joint_axis_world(j, &x_wb);
-            match m.joints[j].kind {
-                JointKind::Prismatic => jv[j] = a,
-                _ => {
-                    jv[j] = a.cross(&(c - o));
-                    jw[j] = a;
-                }
-            }
-        }
-        for i in 0..n {
-            for k in 0..n {
-                mm[(i, k)] += body.mass_kg * jv[i].dot(&jv[k]) + jw[i].dot(&(i_w * jw[k]));
-            }
-        }
-    }
-    mm
+    m.mass_matrix(q)
 }
 
 /// q̈ from the Lagrangian: M q̈ = τ_g − (Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q), derivatives by central differences.

@@ -165,6 +165,18 @@ impl FrictionParams {
     }
 }
 
+impl FrictionParams {
+    /// dF/dv of [`FrictionParams::force`] (N s/m).
+    pub fn slope(&self, v_m_s: f64) -> f64 {
+        let x = v_m_s / self.stribeck_velocity_m_s;
+        let e = (-x * x).exp();
+        let level = self.coulomb_n + (self.static_n - self.coulomb_n) * e;
+        let dlevel = (self.static_n - self.coulomb_n) * e * (-2.0 * x / self.stribeck_velocity_m_s);
+        let th = (v_m_s / self.smoothing_velocity_m_s).tanh();
+        dlevel * th + level * (1.0 - th * th) / self.smoothing_velocity_m_s + self.viscous_n_s_m
+    }
+}
+
 /// End-of-stroke cushions and stops.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -487,21 +499,43 @@ impl Actuator {
     pub fn cushion_force(&self, length_m: f64, v_m_s: f64) -> f64 {
         let c = &self.cyl.cushion;
         let s = self.piston_position(length_m);
+        let spring = if s < 0.0 {
+            c.stop_stiffness_n_m * -s
+        } else if s > self.cyl.stroke_m {
+            -c.stop_stiffness_n_m * (s - self.cyl.stroke_m)
+        } else {
+            0.0
+        };
+        spring - self.cushion_damping(s, v_m_s) * v_m_s
+    }
+
+    /// Damping coefficient of the cushion and stop at piston position s moving at v (N s/m):
+    /// rising linearly to `damping_n_s_m` across the cushion zone when moving into an end, plus
+    /// the stop's damping beyond the stroke.
+    fn cushion_damping(&self, s: f64, v_m_s: f64) -> f64 {
+        let c = &self.cyl.cushion;
         let stroke = self.cyl.stroke_m;
-        let mut f = 0.0;
-        if s < c.length_m && v_m_s < 0.0 {
-            f -= c.damping_n_s_m * ((c.length_m - s) / c.length_m).min(1.0) * v_m_s;
+        let depth = if v_m_s < 0.0 {
+            c.length_m - s
+        } else if v_m_s > 0.0 {
+            s - (stroke - c.length_m)
+        } else {
+            0.0
+        };
+        let mut d = c.damping_n_s_m * (depth / c.length_m).clamp(0.0, 1.0);
+        if (s < 0.0 && v_m_s < 0.0) || (s > stroke && v_m_s > 0.0) {
+            d += c.stop_damping_n_s_m;
         }
-        if s > stroke - c.length_m && v_m_s > 0.0 {
-            f -= c.damping_n_s_m * ((s - (stroke - c.length_m)) / c.length_m).min(1.0) * v_m_s;
-        }
-        if s < 0.0 {
-            f += c.stop_stiffness_n_m * -s - c.stop_damping_n_s_m * v_m_s.min(0.0);
-        }
-        if s > stroke {
-            f -= c.stop_stiffness_n_m * (s - stroke) + c.stop_damping_n_s_m * v_m_s.max(0.0);
-        }
-        f
+        d
+    }
+
+    /// The local damping of the cylinder's velocity-dependent forces at (L, v): the slope of
+    /// friction plus the cushion's and stop's damping (N s/m, ≥ 0). The loop hands this part to
+    /// the multibody's implicit joint damping and applies only the rest explicitly, so that the
+    /// steep friction smoothing (F_C/v_t ≈ 3e5 N s/m) stays stable on light bodies.
+    pub fn damping(&self, length_m: f64, v_m_s: f64) -> f64 {
+        self.cyl.friction.slope(v_m_s).max(0.0)
+            + self.cushion_damping(self.piston_position(length_m), v_m_s)
     }
 
     /// Chamber pressures that hold the static force `force_n` (positive pushes) at rest: the

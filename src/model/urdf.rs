@@ -291,6 +291,11 @@ fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, String> 
                 if !finite3(&j.axis.xyz) || a.norm() < 1e-9 {
                     return Err(format!("joint `{name}`: axis {:?} is zero or not finite", j.axis.xyz.0));
                 }
+                if let Some(d) = &j.dynamics {
+                    if !(d.damping.is_finite() && d.damping >= 0.0) {
+                        return Err(format!("joint `{name}`: dynamics damping must be finite and not negative, got {}", d.damping));
+                    }
+                }
                 if j.joint_type != T::Continuous {
                     let (lo, hi) = (j.limit.lower, j.limit.upper);
                     if !lo.is_finite() || !hi.is_finite() {
@@ -370,6 +375,7 @@ fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, String> 
                         .then_some((j.limit.lower, j.limit.upper)),
                     effort: j.limit.effort,
                     velocity: j.limit.velocity,
+                    damping: j.dynamics.as_ref().map_or(0.0, |d| d.damping),
                 });
             }
             visited += 1;

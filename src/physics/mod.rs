@@ -51,6 +51,29 @@ fn iso_from_r(p: &Pose) -> Isometry3<f64> {
     )
 }
 
+/// The parry shape of a URDF geometry, in the shape's own frame (`None` for meshes). URDF
+/// cylinders and capsules lie along z; parry's along y, so they are turned onto z.
+pub fn parry_shape(kind: &ShapeKind) -> Option<SharedShape> {
+    let onto_z = || {
+        iso_to_r(&Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+        ))
+    };
+    Some(match *kind {
+        ShapeKind::Box { half_extents_m: h } => SharedShape::cuboid(h.x, h.y, h.z),
+        ShapeKind::Cylinder { radius_m, length_m } => SharedShape::compound(vec![(
+            onto_z(),
+            SharedShape::cylinder(length_m / 2.0, radius_m),
+        )]),
+        ShapeKind::Capsule { radius_m, length_m } => {
+            SharedShape::capsule_z(length_m / 2.0, radius_m)
+        }
+        ShapeKind::Sphere { radius_m } => SharedShape::ball(radius_m),
+        ShapeKind::Mesh { .. } => return None,
+    })
+}
+
 /// The multibody world of one machine.
 pub struct Physics {
     bodies: RigidBodySet,
@@ -71,6 +94,8 @@ pub struct Physics {
     joint_handles: Vec<MultibodyJointHandle>,
     /// Index of each joint's coordinate in Rapier's 6-vector (0 = linear x, 3 = angular x).
     coord_index: Vec<usize>,
+    /// The URDF damping of each joint.
+    base_damping: Vec<f64>,
 }
 
 impl Physics {
@@ -102,25 +127,8 @@ impl Physics {
             let handle = bodies.insert(builder.pose(iso_to_r(&x_wb[b])).build());
             if opts.colliders {
                 for s in &body.collisions {
-                    let shape = match s.kind {
-                        ShapeKind::Box { half_extents_m: h } => SharedShape::cuboid(h.x, h.y, h.z),
-                        ShapeKind::Cylinder { radius_m, length_m } => {
-                            // URDF cylinders lie along z, parry's along y.
-                            let c = SharedShape::cylinder(length_m / 2.0, radius_m);
-                            let rot = UnitQuaternion::from_axis_angle(
-                                &Vector3::x_axis(),
-                                std::f64::consts::FRAC_PI_2,
-                            );
-                            SharedShape::compound(vec![(
-                                iso_to_r(&Isometry3::from_parts(Translation3::identity(), rot)),
-                                c,
-                            )])
-                        }
-                        ShapeKind::Capsule { radius_m, length_m } => {
-                            SharedShape::capsule_z(length_m / 2.0, radius_m)
-                        }
-                        ShapeKind::Sphere { radius_m } => SharedShape::ball(radius_m),
-                        ShapeKind::Mesh { .. } => continue,
+                    let Some(shape) = parry_shape(&s.kind) else {
+                        continue;
                     };
                     let collider = ColliderBuilder::new(shape)
                         .position(iso_to_r(&s.x_bs))
@@ -194,9 +202,37 @@ impl Physics {
             body_handles,
             joint_handles,
             coord_index,
+            base_damping: Vec::new(),
         };
         physics.set_joint_positions(q0);
+        // Rapier gives every angular DOF a default damping of 0.1; the machine's own (URDF
+        // <dynamics damping>, else none) replaces it.
+        physics.base_damping = model.joints.iter().map(|j| j.damping).collect();
+        let base = physics.base_damping.clone();
+        physics.set_joint_damping(&base);
         physics
+    }
+
+    /// The URDF damping of each joint (N m s/rad or N s/m).
+    pub fn base_damping(&self) -> &[f64] {
+        &self.base_damping
+    }
+
+    /// Sets each joint's viscous damping for the next steps; Rapier integrates it implicitly
+    /// (dt·d on the mass-matrix diagonal), so stiff dampers stay stable at any step.
+    pub fn set_joint_damping(&mut self, d: &[f64]) {
+        for (j, &h) in self.joint_handles.iter().enumerate() {
+            let (mb, link_id) = self.multibody_joints.get_mut(h).expect("joint handle");
+            let dof = mb.link(link_id).expect("link").assembly_id();
+            mb.damping_mut()[dof] = d[j];
+        }
+    }
+
+    /// World origin and axis of joint j (the child body's frame is the joint frame).
+    pub fn joint_axis_world(&self, model: &MachineModel, j: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let joint = &model.joints[j];
+        let x = self.body_pose(joint.child_body);
+        (x.translation.vector, x.rotation * joint.axis_j.into_inner())
     }
 
     /// Sets the joint coordinates (the multibody at rest there).
@@ -265,6 +301,11 @@ impl Physics {
                 - m * v_from_r(self.gravity).dot(&c);
         }
         e
+    }
+
+    /// Number of colliders attached to the bodies.
+    pub fn collider_count(&self) -> usize {
+        self.colliders.len()
     }
 
     /// Clears the user forces and torques of all bodies.

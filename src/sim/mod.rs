@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector, Point3, Vector3};
 
 use crate::error::{Error, Result};
 use crate::hydraulics::{Actuator, ActuatorState, CylinderForce};
-use crate::model::MachineModel;
+use crate::model::{JointKind, MachineModel};
 use crate::physics::{Physics, PhysicsOptions};
 use crate::scene::{JointLimits, Scene, Signal};
 use crate::telemetry::Sink;
@@ -72,6 +72,8 @@ pub struct Sim {
     plane: (Vector3<f64>, Vector3<f64>, Vector3<f64>),
     columns: Vec<String>,
     row: Vec<f64>,
+    /// Joint damping handed to the multibody each step (scratch).
+    damping: Vec<f64>,
 }
 
 fn body_point(model: &MachineModel, frame: &str) -> Option<BodyPoint> {
@@ -84,7 +86,10 @@ fn body_point(model: &MachineModel, frame: &str) -> Option<BodyPoint> {
 impl Sim {
     /// Builds the simulation at the scene's initial pose, in static equilibrium.
     pub fn new(scene: &Scene, model: MachineModel) -> Result<Sim> {
-        let input_err = |msg: String| Error::Input(format!("scene `{}`: {msg}", scene.name));
+        let input_err = |msg: String| Error::Scene {
+            file: scene.file.clone(),
+            msg,
+        };
         let q0 = scene.initial_positions(&model);
         let gravity_w = Vector3::new(0.0, 0.0, -scene.physics.gravity_m_s2);
         let dt = 1.0 / scene.rates.physics_hz;
@@ -193,9 +198,13 @@ impl Sim {
             plane: (o_w, horizontal, up),
             columns: Vec::new(),
             row: Vec::new(),
+            damping: vec![0.0; n],
         };
         sim.columns = sim.make_columns();
         sim.update_cylinder_kinematics();
+        if sim.scene.hydraulics.enabled {
+            sim.check_step_stability().map_err(input_err)?;
+        }
         if sim.scene.hydraulics.enabled {
             sim.set_equilibrium_pressures().map_err(input_err)?;
         }
@@ -238,6 +247,56 @@ impl Sim {
             a.state.pa_pa = pa;
             a.state.pb_pa = pb;
             a.force = a.act.force(&a.state, a.length_m, 0.0);
+        }
+        Ok(())
+    }
+
+    /// Number of colliders in the physics world.
+    pub fn collider_count(&self) -> usize {
+        self.physics.collider_count()
+    }
+
+    /// Refuses time steps the hydraulics cannot be integrated with: the oil-spring mode of each
+    /// cylinder (stiffest over its stroke, against the joint's inertia at the initial pose) must
+    /// keep ω·dt < 1 for the staggered coupling, and the pressure ODE's fastest rate (the
+    /// laminar flow gain of a fully open valve into the smallest chamber) λ·h < 2.5 for RK4.
+    fn check_step_stability(&self) -> std::result::Result<(), String> {
+        let m = self.model.mass_matrix(&self.q);
+        let dt = self.physics.dt();
+        let h = dt / self.scene.rates.hydraulic_substeps as f64;
+        for a in &self.actuators {
+            let act = &a.act;
+            let beta = act.fluid.bulk_modulus_pa;
+            let k = [0.0, act.cyl.stroke_m]
+                .iter()
+                .map(|&s| {
+                    let (va, vb) = act.chamber_volumes(act.retracted_length_m + s);
+                    beta * (act.area_a_m2.powi(2) / va + act.area_b_m2.powi(2) / vb)
+                })
+                .fold(0.0, f64::max);
+            let r = self.arm(a, a.joint);
+            let omega = r.abs() * (k / m[(a.joint, a.joint)]).sqrt();
+            if omega * dt >= 1.0 {
+                return Err(format!(
+                    "rates.physics_hz: actuator `{}` has an oil-spring mode at {omega:.0} rad/s; the {:.2} ms step needs physics_hz ≥ {:.0}",
+                    a.name,
+                    dt * 1e3,
+                    omega.ceil()
+                ));
+            }
+            let v_min = act.cyl.dead_volume_a_m3.min(act.cyl.dead_volume_b_m3);
+            let gain = act.k_v * 1.25 / act.cyl.valve.laminar_dp_pa.sqrt()
+                + act.cyl.leakage_m3_s_pa
+                + act.supply.relief_gain_m3_s_pa;
+            let lambda = beta / v_min * gain;
+            if lambda * h >= 2.5 {
+                return Err(format!(
+                    "rates.hydraulic_substeps: actuator `{}` has pressure dynamics at {lambda:.0} 1/s; RK4 needs substeps of at most {:.3} ms (now {:.3} ms)",
+                    a.name,
+                    2.5 / lambda * 1e3,
+                    h * 1e3
+                ));
+            }
         }
         Ok(())
     }
@@ -328,13 +387,28 @@ impl Sim {
         let substeps = self.scene.rates.hydraulic_substeps;
         let hydraulics = self.scene.hydraulics.enabled;
         self.physics.clear_forces();
+        self.damping.copy_from_slice(self.physics.base_damping());
         for a in &self.actuators {
-            let f_w = (a.p_rod_w - a.p_base_w) / a.length_m * a.force.total_n;
+            // The velocity-dependent part (friction slope, cushion) goes to the multibody's
+            // implicit joint damping c·r², r = ∂L/∂q; the explicit force is what remains.
+            let c = if hydraulics {
+                a.act.damping(a.length_m, a.rate_m_s)
+            } else {
+                0.0
+            };
+            if c > 0.0 {
+                for j in 0..self.damping.len() {
+                    let r = self.arm(a, j);
+                    self.damping[j] += c * r * r;
+                }
+            }
+            let f_w = (a.p_rod_w - a.p_base_w) / a.length_m * (a.force.total_n + c * a.rate_m_s);
             self.physics
                 .add_force_at_point(a.rod.body, &f_w, &a.p_rod_w);
             self.physics
                 .add_force_at_point(a.base.body, &-f_w, &a.p_base_w);
         }
+        self.physics.set_joint_damping(&self.damping);
         self.physics.step();
         self.physics_steps += 1;
         // qdd first holds the old rates, then their difference quotient (exact for the
@@ -362,6 +436,26 @@ impl Sim {
         }
         self.t_s = self.physics_steps as f64 * dt;
         self.check_bounds()
+    }
+
+    /// ∂L/∂q_j of a cylinder at the current pose: how fast joint j lengthens it (m/rad or m/m).
+    fn arm(&self, a: &ActuatorSlot, j: usize) -> f64 {
+        let moves_rod = self.model.moves(j, a.rod.body);
+        let moves_base = self.model.moves(j, a.base.body);
+        if moves_rod == moves_base {
+            return 0.0;
+        }
+        let (o, axis) = self.physics.joint_axis_world(&self.model, j);
+        let dp = |p: &Vector3<f64>| match self.model.joints[j].kind {
+            JointKind::Prismatic => axis,
+            _ => axis.cross(&(p - o)),
+        };
+        let d = if moves_rod {
+            dp(&a.p_rod_w)
+        } else {
+            -dp(&a.p_base_w)
+        };
+        (a.p_rod_w - a.p_base_w).dot(&d) / a.length_m
     }
 
     /// Stops a run that has left the physical region, naming the time and the quantity.
