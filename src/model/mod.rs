@@ -9,6 +9,7 @@
 //! frame b in frame a. A child body's frame is its joint frame, so at q = 0 the child frame is the
 //! URDF joint origin in the parent body frame.
 
+pub mod kinematics;
 pub mod urdf;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
