@@ -30,18 +30,15 @@ pub struct BodyMotion {
 }
 
 impl BodyMotion {
-    const REST: BodyMotion = BodyMotion {
-        x_wb: Isometry3 {
-            rotation: nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                1.0, 0.0, 0.0, 0.0,
-            )),
-            translation: nalgebra::Translation3::new(0.0, 0.0, 0.0),
-        },
-        w_w: Vector3::new(0.0, 0.0, 0.0),
-        dw_w: Vector3::new(0.0, 0.0, 0.0),
-        v_w: Vector3::new(0.0, 0.0, 0.0),
-        a_w: Vector3::new(0.0, 0.0, 0.0),
-    };
+    fn rest() -> BodyMotion {
+        BodyMotion {
+            x_wb: Isometry3::identity(),
+            w_w: Vector3::zeros(),
+            dw_w: Vector3::zeros(),
+            v_w: Vector3::zeros(),
+            a_w: Vector3::zeros(),
+        }
+    }
 
     /// World acceleration of the point fixed at `p_b` in the body frame (m/s²).
     pub fn point_acceleration(&self, p_b: &Vector3<f64>) -> Vector3<f64> {
@@ -65,7 +62,7 @@ impl MachineModel {
     /// `out` (resized to the number of bodies; the root is fixed at the world origin).
     pub fn body_motions_into(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut Vec<BodyMotion>) {
         out.clear();
-        out.resize(self.bodies.len(), BodyMotion::REST);
+        out.resize(self.bodies.len(), BodyMotion::rest());
         for (j, joint) in self.joints.iter().enumerate() {
             let p = out[joint.parent_body];
             let x_wc = p.x_wb * joint.x_pj * self.joint_motion(j, q[j]);
