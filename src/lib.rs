@@ -7,12 +7,14 @@
 
 pub mod bench;
 pub mod error;
+pub mod estimation;
 pub mod hydraulics;
 pub mod identify;
 pub mod model;
 pub mod physics;
 pub mod run;
 pub mod scene;
+pub mod sensors;
 pub mod sim;
 pub mod telemetry;
 

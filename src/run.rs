@@ -65,6 +65,9 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         joints: Summary::joints_from(&recording, &joints),
     };
     recording.write_csv(&out_dir.join("telemetry.csv"))?;
+    if let Some(sensors) = &recording.sensors {
+        sensors.write_csv(&out_dir.join("sensors.csv"))?;
+    }
     summary.write(&out_dir.join("summary.json"))?;
     Ok(RunOutcome {
         out_dir,

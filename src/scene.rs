@@ -50,6 +50,10 @@ pub struct Scene {
     #[serde(default)]
     pub inputs: BTreeMap<String, Vec<Signal>>,
     #[serde(default)]
+    pub sensors: crate::sensors::SensorsScene,
+    #[serde(default)]
+    pub estimation: crate::estimation::EstimationScene,
+    #[serde(default)]
     pub output: Output,
 }
 
@@ -145,6 +149,12 @@ pub struct Hydraulics {
     pub min_bulk_fraction: f64,
     /// Pressure of the non-holding chamber in the initial equilibrium (Pa).
     pub initial_low_pressure_pa: f64,
+    /// Pump pressure ripple as a fraction of the supply pressure (0 = none).
+    pub ripple_fraction: f64,
+    /// Number of pump pistons (ripple frequency = pistons × speed).
+    pub ripple_pistons: f64,
+    /// Pump shaft speed (rpm).
+    pub ripple_pump_rpm: f64,
 }
 
 impl Default for Hydraulics {
@@ -162,6 +172,10 @@ impl Default for Hydraulics {
             air_knee_pa: f.air_knee_pa,
             min_bulk_fraction: f.min_bulk_fraction,
             initial_low_pressure_pa: 2.0e6,
+            ripple_fraction: 0.0,
+            // A 9-piston axial pump at 1500 rpm: 225 Hz (plausible for the test stand's unit).
+            ripple_pistons: 9.0,
+            ripple_pump_rpm: 1500.0,
         }
     }
 }
@@ -174,6 +188,8 @@ impl Hydraulics {
             relief_pressure_pa: self.relief_pressure_pa,
             relief_gain_m3_s_pa: self.relief_gain_m3_s_pa,
             min_pressure_pa: self.min_pressure_pa,
+            ripple_fraction: self.ripple_fraction,
+            ripple_hz: self.ripple_pistons * self.ripple_pump_rpm / 60.0,
         }
     }
 
@@ -685,6 +701,42 @@ impl Scene {
                     finite(v, &format!("inputs.{name}.{i}.{f}"))?;
                 }
             }
+        }
+        if !(0.0..0.5).contains(&h.ripple_fraction)
+            || !(h.ripple_pistons > 0.0)
+            || !(h.ripple_pump_rpm > 0.0)
+        {
+            return Err("field `hydraulics.ripple_fraction`: need 0 <= ripple_fraction < 0.5 and positive ripple_pistons, ripple_pump_rpm".into());
+        }
+        self.sensors
+            .validate(model, self.rates.physics_hz, self.rates.control_hz)?;
+        let e = &self.estimation;
+        if !(e.gma_gamma > 0.0 && e.gma_gamma <= 1.0) {
+            return Err(format!(
+                "field `estimation.gma_gamma`: must be in (0, 1], got {}",
+                e.gma_gamma
+            ));
+        }
+        for (v, f) in [
+            (e.dead_zone_rad_s2, "dead_zone_rad_s2"),
+            (e.complementary_tau_s, "complementary_tau_s"),
+            (e.bias_calibration_s, "bias_calibration_s"),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!(
+                    "field `estimation.{f}`: must be finite and not negative, got {v}"
+                ));
+            }
+        }
+        let has_chips = !self.sensors.chips(model).is_empty();
+        if !e
+            .resolved(has_chips, self.sensors.enabled)
+            .contains(&e.feedback)
+        {
+            return Err(format!(
+                "field `estimation.feedback`: `{}` is not among estimation.estimators",
+                e.feedback.name()
+            ));
         }
         if model.frame(&self.output.tip_frame).is_none() {
             return Err(format!(

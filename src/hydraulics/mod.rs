@@ -43,6 +43,21 @@ pub struct SupplyParams {
     pub relief_gain_m3_s_pa: f64,
     /// Cavitation floor (Pa, gauge): pressures are not allowed below it.
     pub min_pressure_pa: f64,
+    /// Pump ripple amplitude as a fraction of the supply pressure (0 = none).
+    pub ripple_fraction: f64,
+    /// Ripple frequency (Hz): pistons × shaft speed.
+    pub ripple_hz: f64,
+}
+
+impl SupplyParams {
+    /// The supply pressure at time t (Pa): constant plus the piston pump's ripple.
+    pub fn supply_at(&self, t_s: f64) -> f64 {
+        if self.ripple_fraction == 0.0 {
+            return self.supply_pressure_pa;
+        }
+        self.supply_pressure_pa
+            * (1.0 + self.ripple_fraction * (std::f64::consts::TAU * self.ripple_hz * t_s).sin())
+    }
 }
 
 impl Default for SupplyParams {
@@ -53,6 +68,8 @@ impl Default for SupplyParams {
             relief_pressure_pa: 21.0e6,
             relief_gain_m3_s_pa: 100.0 * LPM / 1.0e6,
             min_pressure_pa: 0.0,
+            ripple_fraction: 0.0,
+            ripple_hz: 225.0,
         }
     }
 }
@@ -384,17 +401,22 @@ impl Actuator {
         )
     }
 
-    /// Valve, leakage and relief flows at spool x and chamber pressures.
+    /// Valve, leakage and relief flows at spool x and chamber pressures (constant supply).
     pub fn flows(&self, x: f64, pa: f64, pb: f64) -> Flows {
+        self.flows_at(x, pa, pb, self.supply.supply_pressure_pa)
+    }
+
+    /// Valve, leakage and relief flows with the supply at `ps` (Pa).
+    pub fn flows_at(&self, x: f64, pa: f64, pb: f64, ps: f64) -> Flows {
         let sp = &self.supply;
         let lam = self.cyl.valve.laminar_dp_pa;
         let g = |dp: f64| regularised_sqrt(dp, lam);
         let mut f = Flows::default();
         if x > 0.0 {
-            f.p_to_a = self.k_v * x * g(sp.supply_pressure_pa - pa);
+            f.p_to_a = self.k_v * x * g(ps - pa);
             f.b_to_t = self.k_v * x * g(pb - sp.tank_pressure_pa);
         } else if x < 0.0 {
-            f.p_to_b = self.k_v * -x * g(sp.supply_pressure_pa - pb);
+            f.p_to_b = self.k_v * -x * g(ps - pb);
             f.a_to_t = self.k_v * -x * g(pa - sp.tank_pressure_pa);
         }
         f.a_to_b_leak = self.cyl.leakage_m3_s_pa * (pa - pb);
@@ -404,9 +426,9 @@ impl Actuator {
     }
 
     /// d/dt of (p_A, p_B, V_in,A, V_in,B) at spool x, length L and rate v.
-    fn derivatives(&self, x: f64, y: [f64; 4], length_m: f64, v_m_s: f64) -> [f64; 4] {
+    fn derivatives(&self, x: f64, y: [f64; 4], length_m: f64, v_m_s: f64, ps: f64) -> [f64; 4] {
         let (va, vb) = self.chamber_volumes(length_m);
-        let f = self.flows(x, y[0], y[1]);
+        let f = self.flows_at(x, y[0], y[1], ps);
         let (qa, qb) = (f.net_a(), f.net_b());
         let pmin = self.supply.min_pressure_pa;
         [
@@ -418,7 +440,7 @@ impl Actuator {
     }
 
     /// Advances spool and pressures by `dt` in `substeps` RK4 steps, the valve command `u` held
-    /// and the cylinder moving from `length_m` at constant rate `v_m_s`.
+    /// and the cylinder moving from `length_m` at constant rate `v_m_s`, starting at t = 0.
     pub fn step(
         &self,
         s: &mut ActuatorState,
@@ -427,6 +449,22 @@ impl Actuator {
         v_m_s: f64,
         dt: f64,
         substeps: usize,
+    ) {
+        self.step_at(s, u, length_m, v_m_s, dt, substeps, 0.0)
+    }
+
+    /// [`Actuator::step`] from time `t0_s` (the pump ripple's phase); the supply pressure is
+    /// taken at each substep's midpoint.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_at(
+        &self,
+        s: &mut ActuatorState,
+        u: f64,
+        length_m: f64,
+        v_m_s: f64,
+        dt: f64,
+        substeps: usize,
+        t0_s: f64,
     ) {
         let h = dt / substeps as f64;
         let u = u.clamp(-1.0, 1.0);
@@ -466,10 +504,11 @@ impl Actuator {
                     a[3] + b[3] * c,
                 ]
             };
-            let k1 = self.derivatives(x, y, l0, v_m_s);
-            let k2 = self.derivatives(x, add(y, k1, h / 2.0), l0 + v_m_s * h / 2.0, v_m_s);
-            let k3 = self.derivatives(x, add(y, k2, h / 2.0), l0 + v_m_s * h / 2.0, v_m_s);
-            let k4 = self.derivatives(x, add(y, k3, h), l0 + v_m_s * h, v_m_s);
+            let ps = self.supply.supply_at(t0_s + (k as f64 + 0.5) * h);
+            let k1 = self.derivatives(x, y, l0, v_m_s, ps);
+            let k2 = self.derivatives(x, add(y, k1, h / 2.0), l0 + v_m_s * h / 2.0, v_m_s, ps);
+            let k3 = self.derivatives(x, add(y, k2, h / 2.0), l0 + v_m_s * h / 2.0, v_m_s, ps);
+            let k4 = self.derivatives(x, add(y, k3, h), l0 + v_m_s * h, v_m_s, ps);
             let pmin = self.supply.min_pressure_pa;
             let next = |i: usize| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             // The floor; a NaN stays NaN so that the loop's bound check sees a blow-up.

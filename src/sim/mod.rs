@@ -12,10 +12,13 @@
 use nalgebra::{DMatrix, DVector, Point3, Vector3};
 
 use crate::error::{Error, Result};
+use crate::estimation::{self, Estimator, EstimatorInput, Feedback, JointEstimate};
 use crate::hydraulics::{Actuator, ActuatorState, CylinderForce};
+use crate::model::kinematics::BodyMotion;
 use crate::model::{JointKind, MachineModel};
 use crate::physics::{Physics, PhysicsOptions};
 use crate::scene::{JointLimits, Scene, Signal};
+use crate::sensors::SensorSuite;
 use crate::telemetry::Sink;
 
 /// Joint rates beyond this are a numerical blow-up, not a boom (rad/s or m/s).
@@ -74,6 +77,18 @@ pub struct Sim {
     row: Vec<f64>,
     /// Joint damping handed to the multibody each step (scratch).
     damping: Vec<f64>,
+    /// Sensors (MEMS chips, encoders), if the scene has them.
+    pub sensors: Option<SensorSuite>,
+    estimators: Vec<Box<dyn Estimator>>,
+    /// Latest estimate of each estimator, per joint.
+    pub estimates: Vec<Vec<JointEstimate>>,
+    feedback: Feedback,
+    feedback_index: usize,
+    /// What the controller receives, per joint.
+    pub fb: Vec<JointEstimate>,
+    motions: Vec<BodyMotion>,
+    sensor_columns: Vec<String>,
+    sensor_row: Vec<f64>,
 }
 
 fn body_point(model: &MachineModel, frame: &str) -> Option<BodyPoint> {
@@ -199,12 +214,62 @@ impl Sim {
             columns: Vec::new(),
             row: Vec::new(),
             damping: vec![0.0; n],
+            sensors: None,
+            estimators: Vec::new(),
+            estimates: Vec::new(),
+            feedback: Feedback::new(&scene.estimation, n),
+            feedback_index: 0,
+            fb: vec![JointEstimate::default(); n],
+            motions: Vec::new(),
+            sensor_columns: Vec::new(),
+            sensor_row: Vec::new(),
         };
-        sim.columns = sim.make_columns();
         sim.update_cylinder_kinematics();
         if sim.scene.hydraulics.enabled {
             sim.check_step_stability().map_err(input_err)?;
         }
+        if scene.sensors.enabled {
+            let suite = SensorSuite::new(
+                &scene.sensors,
+                &sim.model,
+                scene.seed,
+                scene.rates.physics_hz,
+                scene.rates.control_hz,
+            );
+            sim.sensor_columns = suite.columns(&sim.model);
+            sim.sensors = Some(suite);
+            sim.sample_mems();
+        }
+        let kinds = scene.estimation.resolved(
+            sim.sensors.as_ref().is_some_and(|s| !s.chips.is_empty()),
+            sim.sensors.is_some(),
+        );
+        for &kind in &kinds {
+            let errors = scene.sensors.errors();
+            let bw = errors.gyro.bandwidth_hz;
+            let lag = errors.latency_s
+                + if bw > 0.0 && bw.is_finite() {
+                    std::f64::consts::SQRT_2 / (std::f64::consts::TAU * bw)
+                } else {
+                    0.0
+                };
+            let e = estimation::build(
+                kind,
+                &scene.estimation,
+                &sim.model,
+                sim.sensors.as_ref(),
+                scene.rates.control_hz,
+                lag,
+            )
+            .map_err(|m| input_err(format!("field `estimation.estimators`: {m}")))?;
+            sim.estimators.push(e);
+        }
+        sim.feedback_index = kinds
+            .iter()
+            .position(|k| *k == scene.estimation.feedback)
+            .expect("validated feedback");
+        sim.estimates = vec![vec![JointEstimate::default(); n]; sim.estimators.len()];
+        sim.columns = sim.make_columns();
         if sim.scene.hydraulics.enabled {
             sim.set_equilibrium_pressures().map_err(input_err)?;
         }
@@ -318,7 +383,49 @@ impl Sim {
             }
         }
         c.extend(["tip_x".into(), "tip_y".into(), "energy_j".into()]);
+        for j in &self.model.joints {
+            for s in ["q", "qd", "qdd"] {
+                c.push(format!("{}_{s}_fb", j.name));
+            }
+        }
+        for e in &self.estimators {
+            for j in &self.model.joints {
+                for s in ["q", "qd", "qdd"] {
+                    c.push(format!("{}_{s}_est_{}", j.name, e.name()));
+                }
+            }
+        }
         c
+    }
+
+    /// Samples the MEMS chips from the current multibody state.
+    fn sample_mems(&mut self) {
+        if let Some(s) = &mut self.sensors {
+            self.model
+                .body_motions_into(&self.q, &self.qd, &self.qdd, &mut self.motions);
+            s.sample_mems(&self.motions, &self.gravity_w);
+        }
+    }
+
+    /// Reads the encoders and runs every estimator and the feedback filter for this tick.
+    fn estimate(&mut self) {
+        if let Some(s) = &mut self.sensors {
+            s.read_encoders(&self.q);
+        }
+        let input = EstimatorInput {
+            dt: 1.0 / self.scene.rates.control_hz,
+            t: self.t_s,
+            sensors: self.sensors.as_ref(),
+            q_true: &self.q,
+            qd_true: &self.qd,
+            qdd_true: &self.qdd,
+        };
+        for (e, out) in self.estimators.iter_mut().zip(self.estimates.iter_mut()) {
+            e.update(&input, out);
+        }
+        if let Some(est) = self.estimates.get(self.feedback_index) {
+            self.feedback.apply(est, &mut self.fb);
+        }
     }
 
     /// The tip in the boom plane: (horizontal reach, height) from the plane joint (m).
@@ -353,6 +460,14 @@ impl Sim {
         }
         let (x, y) = self.tip_xy();
         row.extend([x, y, self.mechanical_energy()]);
+        for f in &self.fb {
+            row.extend([f.q, f.qd, f.qdd]);
+        }
+        for est in &self.estimates {
+            for e in est {
+                row.extend([e.q, e.qd, e.qdd]);
+            }
+        }
         self.row = row;
     }
 
@@ -410,6 +525,7 @@ impl Sim {
         }
         self.physics.set_joint_damping(&self.damping);
         self.physics.step();
+        let t0 = self.physics_steps as f64 * dt;
         self.physics_steps += 1;
         // qdd first holds the old rates, then their difference quotient (exact for the
         // multibody's semi-implicit Euler step).
@@ -430,11 +546,17 @@ impl Sim {
                     a.length_m - a.rate_m_s * dt
                 };
                 let mean_rate = (a.length_m - l0) / dt;
-                a.act.step(&mut a.state, a.u, l0, mean_rate, dt, substeps);
+                a.act
+                    .step_at(&mut a.state, a.u, l0, mean_rate, dt, substeps, t0);
                 a.force = a.act.force(&a.state, a.length_m, a.rate_m_s);
             }
         }
         self.t_s = self.physics_steps as f64 * dt;
+        if let Some(n) = self.sensors.as_ref().map(|s| s.steps_per_sample) {
+            if self.physics_steps % n as u64 == 0 {
+                self.sample_mems();
+            }
+        }
         self.check_bounds()
     }
 
@@ -508,8 +630,13 @@ impl Sim {
         for (a, &ui) in self.actuators.iter_mut().zip(u) {
             a.u = ui.clamp(-1.0, 1.0);
         }
+        self.estimate();
         self.fill_row();
         sink.row(&self.row)?;
+        if let Some(s) = &self.sensors {
+            s.fill_row(self.t_s, &self.q, &mut self.sensor_row);
+            sink.sensor_row(&self.sensor_row)?;
+        }
         for _ in 0..self.steps_per_tick {
             self.physics_step()?;
         }
@@ -524,6 +651,9 @@ impl Sim {
     /// Runs the scene's open-loop inputs for its whole duration.
     pub fn run(&mut self, sink: &mut dyn Sink) -> Result<()> {
         sink.begin(&self.columns)?;
+        if self.sensors.is_some() {
+            sink.begin_sensors(&self.sensor_columns)?;
+        }
         let ticks = self.total_ticks();
         let dt_c = 1.0 / self.scene.rates.control_hz;
         let mut u = vec![0.0; self.actuators.len()];

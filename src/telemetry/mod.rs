@@ -12,6 +12,14 @@ use crate::error::{Error, Result};
 pub trait Sink {
     fn begin(&mut self, columns: &[String]) -> Result<()>;
     fn row(&mut self, values: &[f64]) -> Result<()>;
+    /// The `sensors.csv` columns (called once, after `begin`, when the run has sensors).
+    fn begin_sensors(&mut self, _columns: &[String]) -> Result<()> {
+        Ok(())
+    }
+    /// One `sensors.csv` row per control tick.
+    fn sensor_row(&mut self, _values: &[f64]) -> Result<()> {
+        Ok(())
+    }
 }
 
 /// Discards everything (benchmarks, sweeps).
@@ -26,11 +34,12 @@ impl Sink for NullSink {
     }
 }
 
-/// Keeps the whole run in memory, by row.
+/// Keeps the whole run in memory, by row: the telemetry and, if any, the sensor table.
 #[derive(Clone, Debug, Default)]
 pub struct Recording {
     pub columns: Vec<String>,
     pub rows: Vec<Vec<f64>>,
+    pub sensors: Option<Box<Recording>>,
 }
 
 impl Sink for Recording {
@@ -40,6 +49,19 @@ impl Sink for Recording {
     }
     fn row(&mut self, values: &[f64]) -> Result<()> {
         self.rows.push(values.to_vec());
+        Ok(())
+    }
+    fn begin_sensors(&mut self, columns: &[String]) -> Result<()> {
+        self.sensors = Some(Box::new(Recording {
+            columns: columns.to_vec(),
+            ..Default::default()
+        }));
+        Ok(())
+    }
+    fn sensor_row(&mut self, values: &[f64]) -> Result<()> {
+        if let Some(s) = &mut self.sensors {
+            s.rows.push(values.to_vec());
+        }
         Ok(())
     }
 }

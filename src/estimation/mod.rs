@@ -1,0 +1,602 @@
+//! Joint-state estimators behind one trait, chosen by name in the scene, and the feedback
+//! post-processing the paper applies to every source (GMA filter eq. (19), dead zone).
+//!
+//! * `mems`: the paper's direct estimation (Sect. II.A) on a planar serial chain of revolute
+//!   joints about parallel x axes. Per link i (in chain order):
+//!   - link rate ω_i = gyro_x − b̂_i (b̂ from a standstill average at the start), joint rate
+//!     φ̇_i = ω_i − ω_{i−1} (eq. 2);
+//!   - link angular acceleration from the accelerometer pair at p and p¹ with the full offset
+//!     Δ = p¹ − p (REFERENCE §1 note): a(p¹) − a(p) = α × Δ + ω × (ω × Δ), i.e. in the link frame
+//!     Δa_y = −α Δ_z − ω² Δ_y, Δa_z = α Δ_y − ω² Δ_z, solved for α by least squares over the
+//!     axes present; joint acceleration φ̈_i = α_i − α_{i−1} (eqs. 7–8);
+//!   - inclination from gravity once the estimated linear acceleration v̂ at p is removed
+//!     (eq. 10): u = f_p − v̂_p ≈ R_iᵀ(0, 0, g), θ_acc = atan2(u_y, u_z), with v̂_p from the
+//!     estimated rates and accelerations of this and the preceding links (eq. 4); fused with the
+//!     gyro in a complementary filter of time constant τ; joint angle φ_i = θ_i − θ_{i−1} (eq. 11).
+//! * `mems_kf`: the same sensors in a Kalman filter per link, state (θ, ω, b_gyro), with the
+//!   accelerometer-pair α as the input, the gyro and θ_acc as the measurements.
+//! * `encoder`: the encoder angle, eq. (17) for the rate, eq. (18) for the acceleration.
+//! * `truth`: the true state.
+
+use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::model::{JointKind, MachineModel};
+use crate::sensors::filters::{dead_zone, Gma, History6, FD_ACCELERATION, FD_VELOCITY};
+use crate::sensors::{Axis, SensorSuite};
+
+/// Estimated joint position, rate and acceleration (rad, rad/s, rad/s²).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointEstimate {
+    pub q: f64,
+    pub qd: f64,
+    pub qdd: f64,
+}
+
+/// What an estimator sees each control tick.
+pub struct EstimatorInput<'a> {
+    pub dt: f64,
+    pub t: f64,
+    pub sensors: Option<&'a SensorSuite>,
+    pub q_true: &'a [f64],
+    pub qd_true: &'a [f64],
+    pub qdd_true: &'a [f64],
+}
+
+/// A joint-state estimator.
+pub trait Estimator {
+    fn name(&self) -> &'static str;
+    /// Updates the estimate of every joint from this tick's input.
+    fn update(&mut self, input: &EstimatorInput, out: &mut [JointEstimate]);
+}
+
+/// The estimator names a scene may use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EstimatorKind {
+    Mems,
+    MemsKf,
+    Encoder,
+    Truth,
+}
+
+impl EstimatorKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EstimatorKind::Mems => "mems",
+            EstimatorKind::MemsKf => "mems_kf",
+            EstimatorKind::Encoder => "encoder",
+            EstimatorKind::Truth => "truth",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EstimationScene {
+    /// Estimators to run (their estimates go to telemetry as `J_*_est_<name>`). Default: all
+    /// four where the scene has MEMS chips, else `encoder` and `truth`.
+    pub estimators: Option<Vec<EstimatorKind>>,
+    /// The one whose estimate is fed back (`J_*_fb`).
+    pub feedback: EstimatorKind,
+    /// GMA filter weight on the fed-back acceleration, eq. (19) (paper: 0.04).
+    pub gma_gamma: f64,
+    /// Dead zone on the fed-back acceleration (rad/s²; paper: ±0.2).
+    pub dead_zone_rad_s2: f64,
+    /// Complementary filter time constant of the `mems` inclination (s).
+    pub complementary_tau_s: f64,
+    /// Standstill time at the start over which gyro biases and the initial inclinations are
+    /// averaged (s).
+    pub bias_calibration_s: f64,
+    /// Predict the MEMS estimates forward over the sensors' known delay (the gyro's anti-alias
+    /// group delay plus the transport latency): q += q̇ τ + q̈ τ²/2, q̇ += q̈ τ.
+    pub lag_compensation: bool,
+}
+
+impl Default for EstimationScene {
+    fn default() -> Self {
+        EstimationScene {
+            estimators: None,
+            feedback: EstimatorKind::Truth,
+            gma_gamma: 0.04,
+            dead_zone_rad_s2: 0.2,
+            complementary_tau_s: 2.0,
+            bias_calibration_s: 0.4,
+            lag_compensation: true,
+        }
+    }
+}
+
+impl EstimationScene {
+    /// The estimators after defaults, given whether the scene has MEMS chips and any sensors.
+    pub fn resolved(&self, has_chips: bool, has_sensors: bool) -> Vec<EstimatorKind> {
+        use EstimatorKind::*;
+        match &self.estimators {
+            Some(list) => list.clone(),
+            None if has_chips => vec![Mems, MemsKf, Encoder, Truth],
+            None if has_sensors => vec![Encoder, Truth],
+            None => vec![Truth],
+        }
+    }
+}
+
+/// The truth.
+pub struct Truth;
+
+impl Estimator for Truth {
+    fn name(&self) -> &'static str {
+        "truth"
+    }
+    fn update(&mut self, i: &EstimatorInput, out: &mut [JointEstimate]) {
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = JointEstimate {
+                q: i.q_true[j],
+                qd: i.qd_true[j],
+                qdd: i.qdd_true[j],
+            };
+        }
+    }
+}
+
+/// Encoder angle with the finite differences (17), (18).
+pub struct EncoderEstimator {
+    hist: Vec<History6>,
+}
+
+impl Estimator for EncoderEstimator {
+    fn name(&self) -> &'static str {
+        "encoder"
+    }
+    fn update(&mut self, i: &EstimatorInput, out: &mut [JointEstimate]) {
+        let s = i.sensors.expect("encoder estimator has sensors");
+        for (j, o) in out.iter_mut().enumerate() {
+            self.hist[j].push(s.encoder_angles[j]);
+            *o = JointEstimate {
+                q: s.encoder_angles[j],
+                qd: self.hist[j].apply(&FD_VELOCITY) / i.dt,
+                qdd: self.hist[j].apply(&FD_ACCELERATION) / (i.dt * i.dt),
+            };
+        }
+    }
+}
+
+/// The sensors of one link for the MEMS estimators.
+#[derive(Clone, Debug)]
+struct LinkSensors {
+    /// Chip index with the gyro and the triaxial accelerometer (at p).
+    p: usize,
+    /// Chip index of the extra accelerometer (at p¹).
+    p1: usize,
+    /// Position of p in the link frame (from the joint centre) and the offset Δ = p¹ − p.
+    d_p: Vector3<f64>,
+    delta: Vector3<f64>,
+    /// Which of (y, z) the p¹ chip measures.
+    p1_y: bool,
+    p1_z: bool,
+    /// The joint's origin in the parent link frame (y, z), for the parent's contribution.
+    origin_in_parent: Vector3<f64>,
+}
+
+/// Geometry the MEMS estimators share.
+#[derive(Clone, Debug)]
+struct MemsGeometry {
+    links: Vec<LinkSensors>,
+}
+
+impl MemsGeometry {
+    fn new(model: &MachineModel, sensors: &SensorSuite) -> Result<Self, String> {
+        let mut links = Vec::new();
+        for (j, joint) in model.joints.iter().enumerate() {
+            let err = |m: String| format!("estimator `mems`: joint `{}`: {m}", joint.name);
+            if joint.kind == JointKind::Prismatic {
+                return Err(err(
+                    "is prismatic; the MEMS estimators need revolute joints".into(),
+                ));
+            }
+            if (joint.axis_j.into_inner() - Vector3::x()).norm() > 1e-9 {
+                return Err(err(
+                    "its axis is not +x (the estimators take the paper's planar chain)".into(),
+                ));
+            }
+            if joint.x_pj.rotation.angle() > 1e-9 {
+                return Err(err(
+                    "its origin is rotated; the estimators need link frames aligned at q = 0"
+                        .into(),
+                ));
+            }
+            if joint.parent_body
+                != if j == 0 {
+                    0
+                } else {
+                    model.joints[j - 1].child_body
+                }
+            {
+                return Err(err("the machine is not a serial chain".into()));
+            }
+            let body = joint.child_body;
+            let on_body: Vec<usize> = (0..sensors.chips.len())
+                .filter(|&k| sensors.chips[k].body == body)
+                .collect();
+            let has = |k: usize, a: Axis| sensors.chips[k].spec.axes.contains(&a);
+            let aligned = |k: usize| sensors.chips[k].x_bs.rotation.angle() < 1e-9;
+            let p = *on_body
+                .iter()
+                .find(|&&k| [Axis::Ay, Axis::Az, Axis::Gx].iter().all(|&a| has(k, a)) && aligned(k))
+                .ok_or_else(|| {
+                    err(format!(
+                        "link `{}` needs an aligned chip with ay, az and gx",
+                        model.bodies[body].name
+                    ))
+                })?;
+            let p1 = *on_body
+                .iter()
+                .find(|&&k| k != p && (has(k, Axis::Ay) || has(k, Axis::Az)) && aligned(k))
+                .ok_or_else(|| {
+                    err(format!(
+                        "link `{}` needs a second aligned accelerometer (ay or az)",
+                        model.bodies[body].name
+                    ))
+                })?;
+            let d_p = sensors.chips[p].x_bs.translation.vector;
+            let delta = sensors.chips[p1].x_bs.translation.vector - d_p;
+            links.push(LinkSensors {
+                p,
+                p1,
+                d_p,
+                delta,
+                p1_y: has(p1, Axis::Ay),
+                p1_z: has(p1, Axis::Az),
+                origin_in_parent: joint.x_pj.translation.vector,
+            });
+        }
+        Ok(MemsGeometry { links })
+    }
+
+    /// The link's angular acceleration from its accelerometer pair, given its rate ω.
+    fn alpha(&self, i: usize, m: &[[f64; 4]], w: f64) -> f64 {
+        let l = &self.links[i];
+        let (dy, dz) = (l.delta.y, l.delta.z);
+        let (mut num, mut den) = (0.0, 0.0);
+        if l.p1_z {
+            // Δa_z + ω² Δz = α Δy
+            num += dy * (m[l.p1][2] - m[l.p][2] + w * w * dz);
+            den += dy * dy;
+        }
+        if l.p1_y {
+            // Δa_y + ω² Δy = −α Δz
+            num += -dz * (m[l.p1][1] - m[l.p][1] + w * w * dy);
+            den += dz * dz;
+        }
+        num / den
+    }
+
+    /// θ_acc of link i: the inclination from gravity once the estimated linear acceleration of
+    /// p is removed. `a_origin` is the joint origin's acceleration in the link frame.
+    fn inclination(
+        &self,
+        i: usize,
+        m: &[[f64; 4]],
+        w: f64,
+        alpha: f64,
+        a_origin: &Vector3<f64>,
+    ) -> f64 {
+        let l = &self.links[i];
+        let d = l.d_p;
+        // α × d + ω × (ω × d) about x, in the link frame.
+        let v = a_origin + Vector3::new(0.0, -alpha * d.z - w * w * d.y, alpha * d.y - w * w * d.z);
+        let u = Vector3::new(m[l.p][0], m[l.p][1], m[l.p][2]) - v;
+        u.y.atan2(u.z)
+    }
+
+    /// Acceleration of the next joint's origin in the next link's frame, from this link's
+    /// origin acceleration, rate and angular acceleration, and the next joint's angle.
+    fn next_origin_accel(
+        &self,
+        next: usize,
+        a_origin: &Vector3<f64>,
+        w: f64,
+        alpha: f64,
+        phi_next: f64,
+    ) -> Vector3<f64> {
+        let r = self.links[next].origin_in_parent;
+        let a = a_origin + Vector3::new(0.0, -alpha * r.z - w * w * r.y, alpha * r.y - w * w * r.z);
+        // Into the next link's frame: rotate by −φ about x.
+        let (s, c) = phi_next.sin_cos();
+        Vector3::new(a.x, c * a.y + s * a.z, -s * a.y + c * a.z)
+    }
+}
+
+/// Standstill calibration shared by the MEMS estimators: the gyro bias of each link, and the
+/// averaging of the first inclinations, over the first `until_s` seconds.
+#[derive(Clone, Debug)]
+struct BiasCal {
+    sum: Vec<f64>,
+    n: usize,
+    until_s: f64,
+}
+
+impl BiasCal {
+    fn active(&self, t: f64) -> bool {
+        t < self.until_s
+    }
+    fn update(&mut self, t: f64, gyro: impl Iterator<Item = f64>) {
+        if self.active(t) {
+            for (s, g) in self.sum.iter_mut().zip(gyro) {
+                *s += g;
+            }
+            self.n += 1;
+        }
+    }
+    fn bias(&self, i: usize) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            self.sum[i] / self.n as f64
+        }
+    }
+    /// Weight of a new inclination sample while calibrating: a running mean.
+    fn mean_weight(&self) -> f64 {
+        1.0 / self.n.max(1) as f64
+    }
+}
+
+/// Forward prediction of an estimate over a known sensor delay τ.
+fn predict(e: JointEstimate, tau: f64) -> JointEstimate {
+    JointEstimate {
+        q: e.q + e.qd * tau + 0.5 * e.qdd * tau * tau,
+        qd: e.qd + e.qdd * tau,
+        qdd: e.qdd,
+    }
+}
+
+/// The paper's direct MEMS estimation with a complementary filter.
+pub struct MemsEstimator {
+    geo: MemsGeometry,
+    cal: BiasCal,
+    tau_s: f64,
+    lag_s: f64,
+    theta: Vec<f64>,
+    started: bool,
+}
+
+impl Estimator for MemsEstimator {
+    fn name(&self) -> &'static str {
+        "mems"
+    }
+    fn update(&mut self, i: &EstimatorInput, out: &mut [JointEstimate]) {
+        let s = i.sensors.expect("mems estimator has sensors");
+        let m = &s.measured;
+        let geo = &self.geo;
+        self.cal.update(i.t, geo.links.iter().map(|l| m[l.p][3]));
+        let a = self.tau_s / (self.tau_s + i.dt);
+        let (mut w_prev, mut alpha_prev, mut theta_prev) = (0.0, 0.0, 0.0);
+        let mut a_origin = Vector3::zeros();
+        for k in 0..geo.links.len() {
+            let w = m[geo.links[k].p][3] - self.cal.bias(k);
+            let alpha = geo.alpha(k, m, w);
+            let theta_acc = geo.inclination(k, m, w, alpha, &a_origin);
+            self.theta[k] = if self.started {
+                // Complementary filter, unwrapped against the gyro prediction; a running mean
+                // while the machine stands still for the calibration.
+                let pred = self.theta[k] + w * i.dt;
+                let meas = pred + wrap(theta_acc - pred);
+                let wa = if self.cal.active(i.t) {
+                    self.cal.mean_weight()
+                } else {
+                    1.0 - a
+                };
+                (1.0 - wa) * pred + wa * meas
+            } else {
+                theta_acc
+            };
+            out[k] = predict(
+                JointEstimate {
+                    q: self.theta[k] - theta_prev,
+                    qd: w - w_prev,
+                    qdd: alpha - alpha_prev,
+                },
+                self.lag_s,
+            );
+            if k + 1 < geo.links.len() {
+                // The next joint's angle from last tick's inclinations (at rest the origin's
+                // acceleration is zero, so the first tick needs none).
+                let phi_next = self.theta[k + 1] - self.theta[k];
+                a_origin = geo.next_origin_accel(k + 1, &a_origin, w, alpha, phi_next);
+            }
+            (w_prev, alpha_prev, theta_prev) = (w, alpha, self.theta[k]);
+        }
+        self.started = true;
+    }
+}
+
+fn wrap(x: f64) -> f64 {
+    (x + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+/// A Kalman filter per link on (θ, ω, b): the pair's α drives ω, the gyro measures ω + b and the
+/// gravity inclination measures θ.
+pub struct MemsKfEstimator {
+    geo: MemsGeometry,
+    cal: BiasCal,
+    lag_s: f64,
+    x: Vec<Vector3<f64>>,
+    p: Vec<Matrix3<f64>>,
+    q_alpha: f64,
+    q_bias: f64,
+    r_gyro: f64,
+    r_theta: f64,
+    started: bool,
+}
+
+impl Estimator for MemsKfEstimator {
+    fn name(&self) -> &'static str {
+        "mems_kf"
+    }
+    fn update(&mut self, i: &EstimatorInput, out: &mut [JointEstimate]) {
+        let s = i.sensors.expect("mems_kf estimator has sensors");
+        let m = &s.measured;
+        let dt = i.dt;
+        self.cal
+            .update(i.t, self.geo.links.iter().map(|l| m[l.p][3]));
+        let (mut w_prev, mut alpha_prev, mut theta_prev) = (0.0, 0.0, 0.0);
+        let mut a_origin = Vector3::zeros();
+        let f = Matrix3::new(1.0, dt, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        let h = Matrix2x3::new(0.0, 1.0, 1.0, 1.0, 0.0, 0.0);
+        for k in 0..self.geo.links.len() {
+            let gyro = m[self.geo.links[k].p][3] - self.cal.bias(k);
+            if !self.started {
+                let w0 = gyro;
+                let alpha0 = self.geo.alpha(k, m, w0);
+                let th = self.geo.inclination(k, m, w0, alpha0, &a_origin);
+                self.x[k] = Vector3::new(th, w0, 0.0);
+                self.p[k] = Matrix3::from_diagonal(&Vector3::new(
+                    self.r_theta,
+                    self.r_gyro,
+                    (1e-3f64).powi(2),
+                ));
+            }
+            // Predict with the measured angular acceleration as the input.
+            let w_est = self.x[k][1];
+            let alpha = self.geo.alpha(k, m, w_est);
+            let mut x = f * self.x[k] + Vector3::new(0.5 * dt * dt * alpha, dt * alpha, 0.0);
+            let qn = Matrix3::from_diagonal(&Vector3::new(
+                0.25 * dt.powi(4) * self.q_alpha,
+                dt * dt * self.q_alpha,
+                dt * self.q_bias,
+            ));
+            let mut p = f * self.p[k] * f.transpose() + qn;
+            // Update with the gyro and the inclination.
+            let th_acc = self.geo.inclination(k, m, x[1], alpha, &a_origin);
+            let z = Vector2::new(gyro, x[0] + wrap(th_acc - x[0]));
+            let r = nalgebra::Matrix2::new(self.r_gyro, 0.0, 0.0, self.r_theta);
+            let sm = h * p * h.transpose() + r;
+            if let Some(si) = sm.try_inverse() {
+                let kg = p * h.transpose() * si;
+                x += kg * (z - h * x);
+                p = (Matrix3::identity() - kg * h) * p;
+            }
+            self.x[k] = x;
+            self.p[k] = p;
+            let (th, w) = (x[0], x[1]);
+            out[k] = predict(
+                JointEstimate {
+                    q: th - theta_prev,
+                    qd: w - w_prev,
+                    qdd: alpha - alpha_prev,
+                },
+                self.lag_s,
+            );
+            if k + 1 < self.geo.links.len() {
+                let phi_next = if self.started {
+                    self.x[k + 1][0] - th
+                } else {
+                    0.0
+                };
+                a_origin = self
+                    .geo
+                    .next_origin_accel(k + 1, &a_origin, w, alpha, phi_next);
+            }
+            (w_prev, alpha_prev, theta_prev) = (w, alpha, th);
+        }
+        self.started = true;
+    }
+}
+
+/// Builds an estimator by name.
+pub fn build(
+    kind: EstimatorKind,
+    scene: &EstimationScene,
+    model: &MachineModel,
+    sensors: Option<&SensorSuite>,
+    control_hz: f64,
+    sensor_lag_s: f64,
+) -> Result<Box<dyn Estimator>, String> {
+    let need = |name: &str| {
+        sensors.ok_or_else(|| format!("estimator `{name}` needs sensors (sensors.enabled = false)"))
+    };
+    let n = model.joints.len();
+    Ok(match kind {
+        EstimatorKind::Truth => Box::new(Truth),
+        EstimatorKind::Encoder => {
+            need("encoder")?;
+            Box::new(EncoderEstimator {
+                hist: vec![History6::default(); n],
+            })
+        }
+        EstimatorKind::Mems | EstimatorKind::MemsKf => {
+            let s = need(kind.name())?;
+            let geo = MemsGeometry::new(model, s)?;
+            // The gyro path's delay: a second-order Butterworth's DC group delay √2/(2π f_c)
+            // plus the transport latency.
+            let lag_s = if scene.lag_compensation {
+                sensor_lag_s
+            } else {
+                0.0
+            };
+            let cal = BiasCal {
+                sum: vec![0.0; geo.links.len()],
+                n: 0,
+                until_s: scene.bias_calibration_s,
+            };
+            if kind == EstimatorKind::Mems {
+                Box::new(MemsEstimator {
+                    theta: vec![0.0; geo.links.len()],
+                    geo,
+                    cal,
+                    lag_s,
+                    tau_s: scene.complementary_tau_s,
+                    started: false,
+                })
+            } else {
+                // Noise levels of the default chip at the control rate.
+                let e = crate::sensors::mems::MemsErrors::scc1300();
+                let enbw = |bw: f64| (bw * std::f64::consts::FRAC_PI_2).min(control_hz / 2.0);
+                let acc_rms = e.accel.noise_density * enbw(e.accel.bandwidth_hz).sqrt();
+                let gyro_rms = e.gyro.noise_density * enbw(e.gyro.bandwidth_hz).sqrt();
+                let dy = geo
+                    .links
+                    .iter()
+                    .map(|l| l.delta.y.abs())
+                    .fold(f64::INFINITY, f64::min);
+                Box::new(MemsKfEstimator {
+                    x: vec![Vector3::zeros(); geo.links.len()],
+                    p: vec![Matrix3::identity(); geo.links.len()],
+                    geo,
+                    cal,
+                    lag_s,
+                    q_alpha: (2.0f64.sqrt() * acc_rms / dy).powi(2) + 1.0,
+                    q_bias: (e.gyro.bias_instability).powi(2) / 100.0,
+                    r_gyro: gyro_rms.powi(2).max(1e-10),
+                    r_theta: (acc_rms / crate::sensors::mems::G0).powi(2).max(1e-10) * 4.0,
+                    started: false,
+                })
+            }
+        }
+    })
+}
+
+/// The fed-back state: the chosen estimate with the paper's GMA filter and dead zone on the
+/// acceleration.
+pub struct Feedback {
+    gma: Vec<Gma>,
+    dead_zone: f64,
+}
+
+impl Feedback {
+    pub fn new(scene: &EstimationScene, joints: usize) -> Self {
+        Feedback {
+            gma: vec![Gma::new(scene.gma_gamma); joints],
+            dead_zone: scene.dead_zone_rad_s2,
+        }
+    }
+
+    pub fn apply(&mut self, est: &[JointEstimate], out: &mut [JointEstimate]) {
+        for (j, (e, o)) in est.iter().zip(out.iter_mut()).enumerate() {
+            *o = JointEstimate {
+                q: e.q,
+                qd: e.qd,
+                qdd: dead_zone(self.gma[j].step(e.qdd), self.dead_zone),
+            };
+        }
+    }
+}

@@ -1,0 +1,158 @@
+//! Discrete filters used by sensors and estimators.
+
+/// Second-order Butterworth low-pass, bilinear transform with frequency pre-warping
+/// (direct form II transposed). The anti-alias filter of a MEMS axis.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Biquad {
+    b: [f64; 3],
+    a: [f64; 2],
+    z: [f64; 2],
+}
+
+impl Biquad {
+    /// A low-pass at `cutoff_hz` for samples at `rate_hz`; a pass-through when the cutoff is
+    /// at or above Nyquist.
+    pub fn lowpass(cutoff_hz: f64, rate_hz: f64) -> Self {
+        if cutoff_hz >= 0.5 * rate_hz {
+            return Biquad {
+                b: [1.0, 0.0, 0.0],
+                a: [0.0, 0.0],
+                z: [0.0; 2],
+            };
+        }
+        let k = (std::f64::consts::PI * cutoff_hz / rate_hz).tan();
+        let q = std::f64::consts::FRAC_1_SQRT_2;
+        let norm = 1.0 / (1.0 + k / q + k * k);
+        let b0 = k * k * norm;
+        Biquad {
+            b: [b0, 2.0 * b0, b0],
+            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
+            z: [0.0; 2],
+        }
+    }
+
+    /// Sets the state to the steady response to a constant input x.
+    pub fn settle(&mut self, x: f64) {
+        // Steady state of DF-II transposed: y = x (unit DC gain).
+        self.z[0] = x - self.b[0] * x;
+        self.z[1] = self.b[2] * x - self.a[1] * x;
+    }
+
+    pub fn step(&mut self, x: f64) -> f64 {
+        let y = self.b[0] * x + self.z[0];
+        self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
+        self.z[1] = self.b[2] * x - self.a[1] * y;
+        y
+    }
+}
+
+/// The geometric moving average of the paper's eq. (19): g_k = (1 − γ) g_{k−1} + γ u_k.
+#[derive(Clone, Copy, Debug)]
+pub struct Gma {
+    pub gamma: f64,
+    state: f64,
+}
+
+impl Gma {
+    pub fn new(gamma: f64) -> Self {
+        Gma { gamma, state: 0.0 }
+    }
+    pub fn step(&mut self, u: f64) -> f64 {
+        self.state = (1.0 - self.gamma) * self.state + self.gamma * u;
+        self.state
+    }
+}
+
+/// The artificial dead zone of the paper (Sect. III): values inside ±width become 0, outside
+/// they pass unchanged.
+pub fn dead_zone(x: f64, width: f64) -> f64 {
+    if x.abs() <= width {
+        0.0
+    } else {
+        x
+    }
+}
+
+/// eq. (17): C = [5 3 1 −1 −3 −5]/35, ω ≈ (1/Ts) Σ C_k φ(t − k Ts).
+pub const FD_VELOCITY: [f64; 6] = [
+    5.0 / 35.0,
+    3.0 / 35.0,
+    1.0 / 35.0,
+    -1.0 / 35.0,
+    -3.0 / 35.0,
+    -5.0 / 35.0,
+];
+/// eq. (18): B = [5 −1 −4 −4 −1 5]/28, α ≈ (1/Ts²) Σ B_k φ(t − k Ts).
+pub const FD_ACCELERATION: [f64; 6] = [
+    5.0 / 28.0,
+    -1.0 / 28.0,
+    -4.0 / 28.0,
+    -4.0 / 28.0,
+    -1.0 / 28.0,
+    5.0 / 28.0,
+];
+
+/// The last six samples of a signal, newest first, for the finite differences (17), (18).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct History6 {
+    x: [f64; 6],
+    filled: usize,
+}
+
+impl History6 {
+    pub fn push(&mut self, v: f64) {
+        if self.filled == 0 {
+            self.x = [v; 6];
+        } else {
+            self.x.copy_within(0..5, 1);
+            self.x[0] = v;
+        }
+        self.filled = (self.filled + 1).min(6);
+    }
+
+    /// Σ w_k x(t − k Ts).
+    pub fn apply(&self, w: &[f64; 6]) -> f64 {
+        self.x.iter().zip(w).map(|(x, w)| x * w).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn butterworth_is_3_db_down_at_its_cutoff() {
+        // Rule: |H(f_c)| = 1/√2 and |H(0)| = 1 for the pre-warped second-order Butterworth.
+        let (fc, fs) = (30.0, 500.0);
+        let mut f = Biquad::lowpass(fc, fs);
+        let mut peak: f64 = 0.0;
+        for k in 0..20000 {
+            let y = f.step((2.0 * std::f64::consts::PI * fc * k as f64 / fs).sin());
+            if k > 10000 {
+                peak = peak.max(y.abs());
+            }
+        }
+        assert!(
+            (peak - std::f64::consts::FRAC_1_SQRT_2).abs() < 0.01,
+            "{peak}"
+        );
+        let mut f = Biquad::lowpass(fc, fs);
+        f.settle(2.5);
+        assert!((f.step(2.5) - 2.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn finite_differences_are_exact_for_quadratics() {
+        // Rule: (17) and (18) differentiate a quadratic exactly, at the window's centre t − 2.5 Ts.
+        let ts = 0.002;
+        let (a, b, c) = (0.3, -1.1, 2.5);
+        let f = |t: f64| a + b * t + 0.5 * c * t * t;
+        let mut h = History6::default();
+        for k in 0..6 {
+            h.push(f(k as f64 * ts));
+        }
+        let t_mid = 2.5 * ts;
+        assert!((h.apply(&FD_VELOCITY) / ts - (b + c * t_mid)).abs() < 1e-9);
+        assert!((h.apply(&FD_ACCELERATION) / (ts * ts) - c).abs() < 1e-6);
+    }
+}

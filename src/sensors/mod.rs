@@ -1,0 +1,438 @@
+//! Virtual sensors: ideal kinematics at a sensor frame first, then the error model.
+//!
+//! A MEMS chip's frame S is fixed on a link: `position_m` and `rpy_rad` give its pose in the link
+//! frame (the URDF link's own frame: origin at the joint centre, y along the link, x along the
+//! joint axis). The ideal readings, in S:
+//!
+//! * specific force f_S = R_WSᵀ (a_P − g), with a_P the point's acceleration including the
+//!   tangential α × r and centripetal ω × (ω × r) terms: at rest it reads +9.81 m/s² along the
+//!   world's up direction (positive `az` on a level chip);
+//! * angular rate ω_S = R_WSᵀ ω_link (`gx` = rate about the chip's x, positive by the right-hand rule).
+//!
+//! Encoders sit on the joints and read the joint angle.
+
+pub mod encoder;
+pub mod filters;
+pub mod mems;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::model::kinematics::BodyMotion;
+use crate::model::MachineModel;
+use encoder::{Encoder, EncoderSpec};
+use mems::{AxisOverrides, MemsChip, MemsErrors};
+
+/// An axis of a MEMS chip.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    Ax,
+    Ay,
+    Az,
+    Gx,
+}
+
+impl Axis {
+    pub const ALL: [Axis; 4] = [Axis::Ax, Axis::Ay, Axis::Az, Axis::Gx];
+    pub fn index(self) -> usize {
+        self as usize
+    }
+    pub fn name(self) -> &'static str {
+        ["ax", "ay", "az", "gx"][self as usize]
+    }
+}
+
+/// The error-model preset.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    #[default]
+    Scc1300,
+    Ideal,
+}
+
+/// One MEMS chip in a scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MemsScene {
+    /// Name, e.g. `link1_p`; also the sensor's random-stream key.
+    pub name: String,
+    /// URDF link it is fixed on.
+    pub link: String,
+    /// Position in the link frame (m).
+    pub position_m: [f64; 3],
+    /// Orientation in the link frame (URDF roll-pitch-yaw, rad).
+    #[serde(default)]
+    pub rpy_rad: [f64; 3],
+    /// The axes it has (default all four).
+    #[serde(default = "all_axes")]
+    pub axes: Vec<Axis>,
+}
+
+fn all_axes() -> Vec<Axis> {
+    Axis::ALL.to_vec()
+}
+
+/// The paper's arrays (Fig. 3): a triaxial accelerometer with the x-gyro at p_i, and an extra
+/// y/z accelerometer pair at p_i¹, on links `link1` and `link2`.
+pub fn paper_arrays() -> Vec<MemsScene> {
+    let chip = |name: &str, link: &str, p: [f64; 3], axes: Vec<Axis>| MemsScene {
+        name: name.into(),
+        link: link.into(),
+        position_m: p,
+        rpy_rad: [0.0; 3],
+        axes,
+    };
+    vec![
+        chip("link1_p", "link1", [0.0, 0.21, 0.23], all_axes()),
+        chip(
+            "link1_p1",
+            "link1",
+            [0.0, 1.33, 0.16],
+            vec![Axis::Ay, Axis::Az],
+        ),
+        chip("link2_p", "link2", [0.0, 0.24, 0.22], all_axes()),
+        chip(
+            "link2_p1",
+            "link2",
+            [0.0, 1.32, 0.145],
+            vec![Axis::Ay, Axis::Az],
+        ),
+    ]
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorsScene {
+    /// false: no sensors (and no estimators but `truth`).
+    pub enabled: bool,
+    /// Sampling rate of the MEMS chips (Hz); default the control rate. The physics rate must be
+    /// an integer multiple of it.
+    pub rate_hz: Option<f64>,
+    /// Error-model preset of every chip: `scc1300` (default) or `ideal`.
+    pub preset: Preset,
+    /// Overrides of the preset's accelerometer figures.
+    pub accel: AxisOverrides,
+    /// Overrides of the preset's gyro figures.
+    pub gyro: AxisOverrides,
+    /// Override of the preset's transport latency (s).
+    pub latency_s: Option<f64>,
+    /// The chips; default: the paper's arrays where the machine has `link1` and `link2`.
+    pub mems: Option<Vec<MemsScene>>,
+    /// Encoder on every movable joint; `ideal_encoder = true` reads the exact angle.
+    pub encoder: EncoderSpec,
+    pub ideal_encoder: bool,
+}
+
+impl Default for SensorsScene {
+    fn default() -> Self {
+        SensorsScene {
+            enabled: true,
+            rate_hz: None,
+            preset: Preset::Scc1300,
+            accel: AxisOverrides::default(),
+            gyro: AxisOverrides::default(),
+            latency_s: None,
+            mems: None,
+            encoder: EncoderSpec::default(),
+            ideal_encoder: false,
+        }
+    }
+}
+
+impl SensorsScene {
+    /// The error model after preset and overrides.
+    pub fn errors(&self) -> MemsErrors {
+        let base = match self.preset {
+            Preset::Scc1300 => MemsErrors::scc1300(),
+            Preset::Ideal => MemsErrors::ideal(),
+        };
+        MemsErrors {
+            accel: self.accel.apply(&base.accel),
+            gyro: self.gyro.apply(&base.gyro),
+            latency_s: self.latency_s.unwrap_or(base.latency_s),
+        }
+    }
+
+    /// The chips after defaults.
+    pub fn chips(&self, model: &MachineModel) -> Vec<MemsScene> {
+        if !self.enabled {
+            return Vec::new();
+        }
+        match &self.mems {
+            Some(list) => list.clone(),
+            None if model.frame("link1").is_some() && model.frame("link2").is_some() => {
+                paper_arrays()
+            }
+            None => Vec::new(),
+        }
+    }
+
+    /// Checks names, positions and figures; the message names the field.
+    pub fn validate(
+        &self,
+        model: &MachineModel,
+        physics_hz: f64,
+        control_hz: f64,
+    ) -> Result<(), String> {
+        let rate = self.rate_hz.unwrap_or(control_hz);
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(format!(
+                "field `sensors.rate_hz`: must be a positive number, got {rate}"
+            ));
+        }
+        let ratio = physics_hz / rate;
+        if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+            return Err(format!(
+                "field `sensors.rate_hz`: {rate} Hz does not divide the physics rate {physics_hz} Hz"
+            ));
+        }
+        for (o, what) in [(&self.accel, "accel"), (&self.gyro, "gyro")] {
+            let positive = [
+                (o.bandwidth_hz, "bandwidth_hz"),
+                (o.noise_density, "noise_density"),
+                (o.bias_correlation_s, "bias_correlation_s"),
+            ];
+            for (v, f) in positive {
+                if let Some(v) = v {
+                    if !(v > 0.0) || v.is_nan() {
+                        return Err(format!(
+                            "field `sensors.{what}.{f}`: must be positive, got {v}"
+                        ));
+                    }
+                }
+            }
+            let non_negative = [
+                (o.scale_factor_sigma, "scale_factor_sigma"),
+                (o.misalignment_sigma_rad, "misalignment_sigma_rad"),
+                (o.turn_on_bias_sigma, "turn_on_bias_sigma"),
+                (o.bias_instability, "bias_instability"),
+                (o.lsb, "lsb"),
+                (o.range, "range"),
+            ];
+            for (v, f) in non_negative {
+                if let Some(v) = v {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(format!(
+                            "field `sensors.{what}.{f}`: must be finite and not negative, got {v}"
+                        ));
+                    }
+                }
+            }
+        }
+        if let Some(l) = self.latency_s {
+            if !(l.is_finite() && l >= 0.0) {
+                return Err(format!(
+                    "field `sensors.latency_s`: must be finite and not negative, got {l}"
+                ));
+            }
+        }
+        let e = &self.encoder;
+        if !(e.counts_per_rev.is_finite() && e.counts_per_rev > 0.0)
+            || !(e.periods_per_rev.is_finite() && e.periods_per_rev > 0.0)
+        {
+            return Err(
+                "field `sensors.encoder`: counts_per_rev and periods_per_rev must be positive"
+                    .into(),
+            );
+        }
+        if !(e.interpolation_error_fraction.is_finite() && e.interpolation_error_fraction >= 0.0)
+            || !e.accuracy_error_rad.is_finite()
+        {
+            return Err(
+                "field `sensors.encoder`: error amplitudes must be finite and not negative".into(),
+            );
+        }
+        let mut names = std::collections::HashSet::new();
+        for (i, c) in self.chips(model).iter().enumerate() {
+            let f = format!("sensors.mems.{i}");
+            if !names.insert(c.name.clone()) {
+                return Err(format!(
+                    "field `{f}.name`: sensor `{}` is defined twice",
+                    c.name
+                ));
+            }
+            let frame = model
+                .frame(&c.link)
+                .ok_or_else(|| format!("field `{f}.link`: the machine has no link `{}`", c.link))?;
+            if c.position_m
+                .iter()
+                .chain(&c.rpy_rad)
+                .any(|v| !v.is_finite())
+            {
+                return Err(format!(
+                    "field `{f}`: position and orientation must be finite"
+                ));
+            }
+            if c.axes.is_empty() {
+                return Err(format!("field `{f}.axes`: sensor `{}` has no axes", c.name));
+            }
+            // On the link: inside the bounding box of the link's shapes, widened by 0.2 m for
+            // brackets (the paper's chips sit up to 0.12 m above the boom's top face).
+            let body = &model.bodies[frame.body];
+            let shapes: Vec<_> = body.visuals.iter().chain(&body.collisions).collect();
+            if !shapes.is_empty() {
+                let p_b = frame.x_bf * nalgebra::Point3::from(Vector3::from(c.position_m));
+                let inside = shapes.iter().any(|s| {
+                    let half = match s.kind {
+                        crate::model::ShapeKind::Box { half_extents_m } => half_extents_m,
+                        crate::model::ShapeKind::Cylinder { radius_m, length_m }
+                        | crate::model::ShapeKind::Capsule { radius_m, length_m } => {
+                            Vector3::new(radius_m, radius_m, length_m / 2.0 + radius_m)
+                        }
+                        crate::model::ShapeKind::Sphere { radius_m } => Vector3::repeat(radius_m),
+                        crate::model::ShapeKind::Mesh { .. } => Vector3::repeat(f64::INFINITY),
+                    };
+                    let local = s.x_bs.inverse_transform_point(&p_b).coords.abs();
+                    let r = half.norm() + 0.2;
+                    local.norm() <= r && (0..3).all(|k| local[k] <= half[k] + 0.2)
+                });
+                if !inside {
+                    return Err(format!(
+                        "field `{f}.position_m`: {:?} m is off link `{}` (more than 0.2 m outside its geometry)",
+                        c.position_m, c.link
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A placed chip.
+#[derive(Clone, Debug)]
+pub struct PlacedChip {
+    pub spec: MemsScene,
+    pub body: usize,
+    /// Pose of the chip in its body's frame.
+    pub x_bs: Isometry3<f64>,
+    pub chip: MemsChip,
+}
+
+/// All sensors of a run and their latest readings.
+#[derive(Clone, Debug)]
+pub struct SensorSuite {
+    pub chips: Vec<PlacedChip>,
+    pub encoders: Vec<Encoder>,
+    /// Latest measured [ax, ay, az, gx] per chip.
+    pub measured: Vec<[f64; 4]>,
+    /// Latest ideal [ax, ay, az, gx] per chip (noise-free, unfiltered, chip frame).
+    pub ideal: Vec<[f64; 4]>,
+    /// Latest encoder readings per joint (rad).
+    pub encoder_angles: Vec<f64>,
+    /// Physics steps per MEMS sample.
+    pub steps_per_sample: usize,
+}
+
+impl SensorSuite {
+    pub fn new(
+        scene: &SensorsScene,
+        model: &MachineModel,
+        seed: u64,
+        physics_hz: f64,
+        control_hz: f64,
+    ) -> Self {
+        let rate = scene.rate_hz.unwrap_or(control_hz);
+        let errors = scene.errors();
+        let chips: Vec<PlacedChip> = scene
+            .chips(model)
+            .into_iter()
+            .map(|spec| {
+                let frame = model.frame(&spec.link).expect("validated link");
+                let x_fs = Isometry3::from_parts(
+                    Translation3::from(Vector3::from(spec.position_m)),
+                    UnitQuaternion::from_euler_angles(
+                        spec.rpy_rad[0],
+                        spec.rpy_rad[1],
+                        spec.rpy_rad[2],
+                    ),
+                );
+                PlacedChip {
+                    chip: MemsChip::new(&errors, rate, seed, &spec.name),
+                    body: frame.body,
+                    x_bs: frame.x_bf * x_fs,
+                    spec,
+                }
+            })
+            .collect();
+        let enc_spec = if scene.ideal_encoder {
+            EncoderSpec::ideal()
+        } else {
+            scene.encoder.clone()
+        };
+        let encoders = model
+            .joints
+            .iter()
+            .map(|j| Encoder::new(&enc_spec, seed, &format!("encoder_{}", j.name)))
+            .collect();
+        let n = chips.len();
+        SensorSuite {
+            chips,
+            encoders,
+            measured: vec![[0.0; 4]; n],
+            ideal: vec![[0.0; 4]; n],
+            encoder_angles: vec![0.0; model.joints.len()],
+            steps_per_sample: (physics_hz / rate).round() as usize,
+        }
+    }
+
+    /// The ideal specific force and rate of a chip (chip frame).
+    pub fn ideal_reading(
+        x_bs: &Isometry3<f64>,
+        m: &BodyMotion,
+        g_w: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let r_ws = m.x_wb.rotation * x_bs.rotation;
+        let a = m.point_acceleration(&x_bs.translation.vector);
+        (r_ws.inverse() * (a - g_w), r_ws.inverse() * m.w_w)
+    }
+
+    /// Samples every chip from the bodies' motion.
+    pub fn sample_mems(&mut self, motions: &[BodyMotion], g_w: &Vector3<f64>) {
+        for (i, c) in self.chips.iter_mut().enumerate() {
+            let (f, w) = Self::ideal_reading(&c.x_bs, &motions[c.body], g_w);
+            self.ideal[i] = [f.x, f.y, f.z, w.x];
+            self.measured[i] = c.chip.sample(&f, &w);
+        }
+    }
+
+    /// Reads every encoder.
+    pub fn read_encoders(&mut self, q: &[f64]) {
+        for (j, e) in self.encoders.iter().enumerate() {
+            self.encoder_angles[j] = e.read(q[j]);
+        }
+    }
+
+    /// `sensors.csv` column names.
+    pub fn columns(&self, model: &MachineModel) -> Vec<String> {
+        let mut c = vec!["t".to_string()];
+        for chip in &self.chips {
+            for a in &chip.spec.axes {
+                c.push(format!("{}_{}", chip.spec.name, a.name()));
+                c.push(format!("{}_{}_true", chip.spec.name, a.name()));
+            }
+        }
+        for j in &model.joints {
+            c.push(format!("{}_enc", j.name));
+            c.push(format!("{}_enc_true", j.name));
+        }
+        c
+    }
+
+    /// One `sensors.csv` row.
+    pub fn fill_row(&self, t: f64, q: &[f64], row: &mut Vec<f64>) {
+        row.clear();
+        row.push(t);
+        for (i, chip) in self.chips.iter().enumerate() {
+            for a in &chip.spec.axes {
+                row.push(self.measured[i][a.index()]);
+                row.push(self.ideal[i][a.index()]);
+            }
+        }
+        for (j, &qj) in q.iter().enumerate() {
+            row.push(self.encoder_angles[j]);
+            row.push(qj);
+        }
+    }
+}
