@@ -63,6 +63,9 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        /// The plant alone: no sensors, only the `truth` estimator.
+        #[arg(long)]
+        plant: bool,
         /// Overrides, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
@@ -219,9 +222,20 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             scene,
             repeat,
             json,
-            sets,
+            plant,
+            mut sets,
         } => {
             let src = source(&scene)?;
+            if plant {
+                sets.extend(
+                    [
+                        "sensors.enabled=false",
+                        "estimation.estimators=[\"truth\"]",
+                        "estimation.feedback=\"truth\"",
+                    ]
+                    .map(String::from),
+                );
+            }
             let r = boomlab::bench::bench(&src, &sets, repeat)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&r).expect("json"));

@@ -195,6 +195,40 @@ fn bad_scenes_and_overrides_are_refused_with_one_line_and_exit_2() {
         &["inputs.lift", "unknown variant `wobble`"],
     );
     assert_bad_input(&run_set("novalue"), &["--set novalue", "KEY=VALUE"]);
+    // Sensors and estimators.
+    assert_bad_input(
+        &run_set("sensors.mems=[{name = \"far\", link = \"link1\", position_m = [0.0, 0.5, 3.0]}]"),
+        &["sensors.mems.0.position_m", "off link `link1`"],
+    );
+    assert_bad_input(
+        &run_set("sensors.mems=[{name = \"x\", link = \"nolink\", position_m = [0.0, 0.5, 0.0]}]"),
+        &["sensors.mems.0.link", "no link `nolink`"],
+    );
+    assert_bad_input(
+        &run_set("sensors.accel.bandwidth_hz=0"),
+        &["sensors.accel.bandwidth_hz", "positive"],
+    );
+    assert_bad_input(
+        &run_set("sensors.gyro.noise_density=-1e-4"),
+        &["sensors.gyro.noise_density", "positive"],
+    );
+    assert_bad_input(
+        &run_set("sensors.rate_hz=300"),
+        &["sensors.rate_hz", "does not divide"],
+    );
+    assert_bad_input(
+        &run_set("estimation.estimators=[\"magic\"]"),
+        &["estimation.estimators", "unknown variant `magic`"],
+    );
+    let o = boomlab(&[
+        "run",
+        "scenes/hiab_valve_steps.toml",
+        "--set",
+        "estimation.estimators=[\"truth\"]",
+        "--set",
+        "estimation.feedback=\"mems\"",
+    ]);
+    assert_bad_input(&o, &["estimation.feedback", "not among"]);
     assert_bad_input(
         &run_set("hydraulics.bulk_modulus_pa=1e13"),
         &["rates.physics_hz", "oil-spring mode"],
