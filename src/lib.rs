@@ -5,6 +5,7 @@
 //! ([`scene`]) configures; runs write telemetry ([`telemetry`]). [`identify`] reproduces the
 //! HIAB paper's Table I on the simulated machine.
 
+pub mod allan;
 pub mod bench;
 pub mod error;
 pub mod estimation;

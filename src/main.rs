@@ -70,6 +70,26 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Record a static MEMS axis and compare its Allan deviation with the configured noise.
+    Allan {
+        /// Scene whose sensor error model is used [default: the embedded default scene].
+        scene: Option<PathBuf>,
+        /// Axis to record.
+        #[arg(long, value_enum, default_value = "az")]
+        axis: boomlab::allan::AllanAxis,
+        /// Recorded time (s); the floor needs about 20× the bias correlation time.
+        #[arg(long, default_value_t = 20000.0)]
+        duration: f64,
+        /// Sampling rate (Hz).
+        #[arg(long, default_value_t = 200.0)]
+        rate: f64,
+        /// Where to write the curve (CSV: tau_s, adev).
+        #[arg(long, default_value = "runs/allan.csv")]
+        out: PathBuf,
+        /// Overrides, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Validate a scene or a URDF without running it.
     Check {
         /// A scene (.toml) or a URDF (.urdf).
@@ -245,6 +265,54 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                     r.scene, r.sim_time_s, r.physics_steps, r.repeats, r.wall_time_s, r.realtime_factor, r.best_realtime_factor, r.us_per_physics_step
                 );
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Allan {
+            scene,
+            axis,
+            duration,
+            rate,
+            out,
+            sets,
+        } => {
+            let src = source(&scene)?;
+            let (sc, _) = boomlab::scene::load(&src, &sets)?;
+            let r = boomlab::allan::allan(&sc.sensors.errors(), axis, duration, rate, sc.seed)?;
+            if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
+            }
+            let mut text = String::from("tau_s,adev\n");
+            for (t, a) in &r.curve {
+                text.push_str(&format!("{t},{a}\n"));
+            }
+            std::fs::write(&out, text)
+                .map_err(|e| Error::Input(format!("{}: {e}", out.display())))?;
+            let unit = if axis == boomlab::allan::AllanAxis::Az {
+                "m/s²"
+            } else {
+                "rad/s"
+            };
+            println!(
+                "{:?}: {} s at {} Hz, {} points written to {}",
+                axis,
+                duration,
+                rate,
+                r.curve.len(),
+                out.display()
+            );
+            println!(
+                "noise density     fitted {:.4e} {unit}/√Hz   configured {:.4e}   ratio {:.3}",
+                r.noise_density_fit,
+                r.noise_density_configured,
+                r.noise_density_fit / r.noise_density_configured
+            );
+            println!(
+                "bias instability  fitted {:.4e} {unit}       configured {:.4e}   ratio {:.3}",
+                r.bias_instability_fit,
+                r.bias_instability_configured,
+                r.bias_instability_fit / r.bias_instability_configured
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { file, sets } => {

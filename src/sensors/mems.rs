@@ -76,7 +76,8 @@ impl AxisErrors {
             turn_on_bias_sigma: 0.5e-3 * G0,
             // Not on the data sheet's front page: plausible for the class (0.1 mg).
             bias_instability: 0.1e-3 * G0,
-            bias_correlation_s: 100.0,
+            // Past the white/floor crossover (N/0.664B)² ≈ 110 s, so the floor shows in an Allan plot.
+            bias_correlation_s: 300.0,
             // SCC2230 family: 7 mg rms in 60 Hz (first-order, ENBW 94 Hz) → 0.72 mg/√Hz.
             noise_density: 0.72e-3 * G0,
             bandwidth_hz: 30.0, // paper Sect. III
@@ -95,7 +96,8 @@ impl AxisErrors {
             // Removed by the estimators' standstill calibration; plausible magnitude.
             turn_on_bias_sigma: 0.3 * dps,
             bias_instability: dps / 3600.0, // < 1 °/h (SCC1300 data sheet front page)
-            bias_correlation_s: 100.0,
+            // Past the white/floor crossover (N/0.664B)² ≈ 1900 s.
+            bias_correlation_s: 3000.0,
             noise_density: 0.008 * dps, // 0.008 °/s/√Hz (SCC2230 family)
             bandwidth_hz: 50.0,         // paper Sect. III
             lsb: 0.02 * dps,            // 50 LSB/(°/s)

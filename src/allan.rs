@@ -1,0 +1,123 @@
+//! `boomlab allan`: records one static MEMS axis and checks its Allan deviation against the
+//! configured error model (IEEE Std 952). The noise density N is the data sheets' one-sided
+//! amplitude density (rms over a bandwidth B is N√B), for which white noise gives
+//! σ(τ) = N/√(2τ): N is fitted as σ(τ)√(2τ) averaged over 0.2 s ≤ τ ≤ 2 s. The bias
+//! instability B is the floor that remains once the white part is removed,
+//! B = max_τ √(σ²(τ) − N²/(2τ)) / 0.664 over 2 s ≤ τ ≤ T/20.
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::sensors::mems::{MemsChip, MemsErrors, G0};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AllanAxis {
+    /// The z accelerometer of a level chip (reads +g).
+    Az,
+    /// The x gyro.
+    Gx,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct AllanResult {
+    pub axis: AllanAxis,
+    pub duration_s: f64,
+    pub rate_hz: f64,
+    /// (τ s, Allan deviation in the axis unit).
+    pub curve: Vec<(f64, f64)>,
+    pub noise_density_fit: f64,
+    pub noise_density_configured: f64,
+    pub bias_instability_fit: f64,
+    pub bias_instability_configured: f64,
+}
+
+/// Overlapping Allan deviation of cluster means `y` (each over `tau0` s) at cluster sizes `m`.
+pub fn allan_deviation(y: &[f64], tau0: f64, ms: &[usize]) -> Vec<(f64, f64)> {
+    let mut cum = Vec::with_capacity(y.len() + 1);
+    cum.push(0.0);
+    for v in y {
+        cum.push(cum.last().unwrap() + v);
+    }
+    ms.iter()
+        .filter(|&&m| 2 * m < y.len())
+        .map(|&m| {
+            let n = y.len() + 1 - 2 * m;
+            let mut s = 0.0;
+            for k in 0..n {
+                let a = (cum[k + m] - cum[k]) / m as f64;
+                let b = (cum[k + 2 * m] - cum[k + m]) / m as f64;
+                s += (b - a) * (b - a);
+            }
+            (m as f64 * tau0, (0.5 * s / n as f64).sqrt())
+        })
+        .collect()
+}
+
+/// Records one static axis for `duration_s` at `rate_hz` and fits N and B.
+pub fn allan(
+    errors: &MemsErrors,
+    axis: AllanAxis,
+    duration_s: f64,
+    rate_hz: f64,
+    seed: u64,
+) -> Result<AllanResult> {
+    if !(duration_s > 0.0 && rate_hz > 0.0) || duration_s * rate_hz > 1e9 {
+        return Err(Error::Input(format!(
+            "allan: need a positive duration and rate (at most 1e9 samples), got {duration_s} s at {rate_hz} Hz"
+        )));
+    }
+    let mut chip = MemsChip::new(errors, rate_hz, seed, "allan");
+    let (f, w) = (
+        nalgebra::Vector3::new(0.0, 0.0, G0),
+        nalgebra::Vector3::zeros(),
+    );
+    let idx = match axis {
+        AllanAxis::Az => 2,
+        AllanAxis::Gx => 3,
+    };
+    // Cluster means of 10 samples keep memory small; Allan clusters are sums of these.
+    let block = 10usize;
+    let n = (duration_s * rate_hz) as usize / block;
+    let mut y = Vec::with_capacity(n);
+    for _ in 0..n {
+        let mut s = 0.0;
+        for _ in 0..block {
+            s += chip.sample(&f, &w)[idx];
+        }
+        y.push(s / block as f64);
+    }
+    let tau0 = block as f64 / rate_hz;
+    let mut ms: Vec<usize> = (0..60)
+        .map(|k| (10f64.powf(k as f64 / 8.0)).round() as usize)
+        .collect();
+    ms.dedup();
+    let curve = allan_deviation(&y, tau0, &ms);
+    let white: Vec<f64> = curve
+        .iter()
+        .filter(|(t, _)| (0.2..=2.0).contains(t))
+        .map(|(t, s)| s * (2.0 * t).sqrt())
+        .collect();
+    let n_fit = white.iter().sum::<f64>() / white.len().max(1) as f64;
+    let b_fit = curve
+        .iter()
+        .filter(|(t, _)| *t >= 2.0 && *t <= duration_s / 20.0)
+        .map(|(t, s)| (s * s - n_fit * n_fit / (2.0 * t)).max(0.0).sqrt())
+        .fold(0.0, f64::max)
+        / 0.664;
+    let spec = if idx == 2 {
+        &errors.accel
+    } else {
+        &errors.gyro
+    };
+    Ok(AllanResult {
+        axis,
+        duration_s,
+        rate_hz,
+        curve,
+        noise_density_fit: n_fit,
+        noise_density_configured: spec.noise_density,
+        bias_instability_fit: b_fit,
+        bias_instability_configured: spec.bias_instability,
+    })
+}
