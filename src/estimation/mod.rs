@@ -414,18 +414,51 @@ fn wrap(x: f64) -> f64 {
 }
 
 /// A Kalman filter per link on (θ, ω, b): the pair's α drives ω, the gyro measures ω + b and the
-/// gravity inclination measures θ.
+/// gravity inclination measures θ. F, H, Q and R are constant, so the filter runs with its
+/// steady-state gain (the Riccati recursion iterated to convergence when it is built).
 pub struct MemsKfEstimator {
     geo: MemsGeometry,
     cal: BiasCal,
     lag_s: f64,
     x: Vec<Vector3<f64>>,
-    p: Vec<Matrix3<f64>>,
-    q_alpha: f64,
-    q_bias: f64,
-    r_gyro: f64,
-    r_theta: f64,
+    gain: nalgebra::Matrix3x2<f64>,
     started: bool,
+}
+
+impl MemsKfEstimator {
+    /// Steady-state Kalman gain for step dt, angular-acceleration noise variance q_alpha,
+    /// bias random-walk rate q_bias, gyro and inclination noise variances.
+    fn steady_gain(
+        dt: f64,
+        q_alpha: f64,
+        q_bias: f64,
+        r_gyro: f64,
+        r_theta: f64,
+    ) -> nalgebra::Matrix3x2<f64> {
+        let f = Matrix3::new(1.0, dt, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        let h = Matrix2x3::new(0.0, 1.0, 1.0, 1.0, 0.0, 0.0);
+        let q = Matrix3::from_diagonal(&Vector3::new(
+            0.25 * dt.powi(4) * q_alpha,
+            dt * dt * q_alpha,
+            dt * q_bias,
+        ));
+        let r = nalgebra::Matrix2::new(r_gyro, 0.0, 0.0, r_theta);
+        let mut p = Matrix3::from_diagonal(&Vector3::new(r_theta, r_gyro, 1e-6));
+        let mut k = nalgebra::Matrix3x2::zeros();
+        for _ in 0..20_000 {
+            let pp = f * p * f.transpose() + q;
+            let s = h * pp * h.transpose() + r;
+            let Some(si) = s.try_inverse() else { break };
+            let k_new = pp * h.transpose() * si;
+            p = (Matrix3::identity() - k_new * h) * pp;
+            let done = (k_new - k).abs().max() < 1e-12;
+            k = k_new;
+            if done {
+                break;
+            }
+        }
+        k
+    }
 }
 
 impl Estimator for MemsKfEstimator {
@@ -440,43 +473,35 @@ impl Estimator for MemsKfEstimator {
             .update(i.t, self.geo.links.iter().map(|l| m[l.p][3]));
         let (mut w_prev, mut alpha_prev, mut theta_prev) = (0.0, 0.0, 0.0);
         let mut a_origin = Vector3::zeros();
-        let f = Matrix3::new(1.0, dt, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
-        let h = Matrix2x3::new(0.0, 1.0, 1.0, 1.0, 0.0, 0.0);
         for k in 0..self.geo.links.len() {
             let gyro = m[self.geo.links[k].p][3] - self.cal.bias(k);
             if !self.started {
-                let w0 = gyro;
-                let alpha0 = self.geo.alpha(k, m, w0);
-                let th = self.geo.inclination(k, m, w0, alpha0, &a_origin);
-                self.x[k] = Vector3::new(th, w0, 0.0);
-                self.p[k] = Matrix3::from_diagonal(&Vector3::new(
-                    self.r_theta,
-                    self.r_gyro,
-                    (1e-3f64).powi(2),
-                ));
+                let alpha0 = self.geo.alpha(k, m, gyro);
+                let th = self.geo.inclination(k, m, gyro, alpha0, &a_origin);
+                self.x[k] = Vector3::new(th, gyro, 0.0);
             }
             // Predict with the measured angular acceleration as the input.
-            let w_est = self.x[k][1];
-            let alpha = self.geo.alpha(k, m, w_est);
-            let mut x = f * self.x[k] + Vector3::new(0.5 * dt * dt * alpha, dt * alpha, 0.0);
-            let qn = Matrix3::from_diagonal(&Vector3::new(
-                0.25 * dt.powi(4) * self.q_alpha,
-                dt * dt * self.q_alpha,
-                dt * self.q_bias,
-            ));
-            let mut p = f * self.p[k] * f.transpose() + qn;
-            // Update with the gyro and the inclination.
+            let x0 = self.x[k];
+            let alpha = self.geo.alpha(k, m, x0[1]);
+            let mut x = Vector3::new(
+                x0[0] + dt * x0[1] + 0.5 * dt * dt * alpha,
+                x0[1] + dt * alpha,
+                x0[2],
+            );
+            // Correct with the gyro (ω + b) and the inclination (θ).
             let th_acc = self.geo.inclination(k, m, x[1], alpha, &a_origin);
-            let z = Vector2::new(gyro, x[0] + wrap(th_acc - x[0]));
-            let r = nalgebra::Matrix2::new(self.r_gyro, 0.0, 0.0, self.r_theta);
-            let sm = h * p * h.transpose() + r;
-            if let Some(si) = sm.try_inverse() {
-                let kg = p * h.transpose() * si;
-                x += kg * (z - h * x);
-                p = (Matrix3::identity() - kg * h) * p;
+            if self.cal.active(i.t) {
+                // Standing still for the calibration: θ is the running mean of θ_acc.
+                x = Vector3::new(
+                    x0[0] + self.cal.mean_weight() * wrap(th_acc - x0[0]),
+                    gyro,
+                    0.0,
+                );
+            } else {
+                let innov = Vector2::new(gyro - (x[1] + x[2]), wrap(th_acc - x[0]));
+                x += self.gain * innov;
             }
             self.x[k] = x;
-            self.p[k] = p;
             let (th, w) = (x[0], x[1]);
             out[k] = predict(
                 JointEstimate {
@@ -558,16 +583,26 @@ pub fn build(
                     .iter()
                     .map(|l| l.delta.y.abs())
                     .fold(f64::INFINITY, f64::min);
+                // The pair's α noise plus an allowance of 1 (rad/s²)² for its lag in transients.
+                let q_alpha = (2.0f64.sqrt() * acc_rms / dy).powi(2) + 1.0;
+                let q_bias = (e.gyro.bias_instability).powi(2) / 100.0;
+                let r_gyro = gyro_rms.powi(2).max(1e-10);
+                // θ_acc carries the accelerometer noise and the error of the removed linear
+                // acceleration during motion: 0.3° is allowed.
+                let r_theta =
+                    (acc_rms / crate::sensors::mems::G0).powi(2).max(1e-10) + (5e-3f64).powi(2);
                 Box::new(MemsKfEstimator {
                     x: vec![Vector3::zeros(); geo.links.len()],
-                    p: vec![Matrix3::identity(); geo.links.len()],
+                    gain: MemsKfEstimator::steady_gain(
+                        1.0 / control_hz,
+                        q_alpha,
+                        q_bias,
+                        r_gyro,
+                        r_theta,
+                    ),
                     geo,
                     cal,
                     lag_s,
-                    q_alpha: (2.0f64.sqrt() * acc_rms / dy).powi(2) + 1.0,
-                    q_bias: (e.gyro.bias_instability).powi(2) / 100.0,
-                    r_gyro: gyro_rms.powi(2).max(1e-10),
-                    r_theta: (acc_rms / crate::sensors::mems::G0).powi(2).max(1e-10) * 4.0,
                     started: false,
                 })
             }

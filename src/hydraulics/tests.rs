@@ -393,3 +393,39 @@ fn bulk_modulus_softens_towards_the_floor_only() {
         last = b;
     }
 }
+
+#[test]
+fn pump_ripple_reaches_an_open_chamber_at_pistons_times_speed() {
+    // Rule: a 9-piston pump at 1500 rpm ripples the supply at 225 Hz; a blocked chamber open to
+    // supply follows it at that frequency, attenuated by the orifice–oil low pass.
+    let mut a = actuator();
+    a.supply.ripple_fraction = 0.02;
+    a.supply.ripple_hz = 9.0 * 1500.0 / 60.0;
+    let mut s = ActuatorState {
+        spool: 1.0,
+        pa_pa: a.supply.supply_pressure_pa,
+        pb_pa: a.supply.tank_pressure_pa,
+        ..Default::default()
+    };
+    let dt = 1.0e-5;
+    let (mut t, mut p) = (0.0, Vec::new());
+    while t < 0.2 {
+        a.step_at(&mut s, 1.0, 1.2, 0.0, dt, 1, t);
+        t += dt;
+        if t > 0.1 {
+            p.push(s.pa_pa);
+        }
+    }
+    let mean = p.iter().sum::<f64>() / p.len() as f64;
+    let ups = p.windows(2).filter(|w| w[0] < mean && w[1] >= mean).count();
+    let f = ups as f64 / 0.1;
+    assert!((f - 225.0).abs() <= 10.0, "ripple at {f} Hz");
+    let amp = (p.iter().copied().fold(f64::MIN, f64::max)
+        - p.iter().copied().fold(f64::MAX, f64::min))
+        / 2.0;
+    let supply_amp = 0.02 * a.supply.supply_pressure_pa;
+    assert!(
+        amp > 0.05 * supply_amp && amp < supply_amp,
+        "chamber ripple {amp} Pa of {supply_amp} Pa"
+    );
+}

@@ -173,6 +173,9 @@ pub fn stream_id(name: &str) -> u64 {
     })
 }
 
+/// Samples between updates of the wandering bias (its correlation time is minutes).
+const GM_DECIMATION: usize = 8;
+
 /// One axis's random and filter state.
 #[derive(Clone, Debug)]
 struct AxisState {
@@ -182,6 +185,9 @@ struct AxisState {
     gm: f64,
     gm_a: f64,
     gm_sigma: f64,
+    /// √(1 − a²): the Gauss–Markov step's innovation scale.
+    gm_step: f64,
+    gm_count: usize,
     white: f64,
     lpf: Option<Biquad>,
     started: bool,
@@ -191,7 +197,9 @@ impl AxisState {
     fn new(spec: &AxisErrors, rate_hz: f64, rng: &mut ChaCha8Rng) -> Self {
         let n = |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
         let dt = 1.0 / rate_hz;
-        let gm_a = (-dt / spec.bias_correlation_s).exp();
+        // The wandering bias moves on a time scale of minutes: it is advanced every
+        // GM_DECIMATION samples (exactly, for that interval) and held in between.
+        let gm_a = (-dt * GM_DECIMATION as f64 / spec.bias_correlation_s).exp();
         // Stationary σ of the Gauss–Markov bias so that its Allan peak is 0.664 B.
         let gm_sigma = 0.664 * spec.bias_instability / 0.618;
         AxisState {
@@ -201,6 +209,8 @@ impl AxisState {
             gm: gm_sigma * n(rng),
             gm_a,
             gm_sigma,
+            gm_step: (1.0 - gm_a * gm_a).sqrt(),
+            gm_count: 0,
             white: spec.noise_density * (0.5 * rate_hz).sqrt(),
             lpf: (spec.bandwidth_hz > 0.0).then(|| Biquad::lowpass(spec.bandwidth_hz, rate_hz)),
             started: false,
@@ -208,10 +218,18 @@ impl AxisState {
     }
 
     fn sample(&mut self, x: f64, rng: &mut ChaCha8Rng) -> f64 {
-        let n1: f64 = StandardNormal.sample(rng);
-        let n2: f64 = StandardNormal.sample(rng);
-        self.gm = self.gm_a * self.gm + self.gm_sigma * (1.0 - self.gm_a * self.gm_a).sqrt() * n1;
-        let mut y = self.scale * x + self.bias0 + self.gm + self.white * n2;
+        if self.gm_sigma > 0.0 {
+            if self.gm_count == 0 {
+                let n1: f64 = StandardNormal.sample(rng);
+                self.gm = self.gm_a * self.gm + self.gm_sigma * self.gm_step * n1;
+            }
+            self.gm_count = (self.gm_count + 1) % GM_DECIMATION;
+        }
+        let mut y = self.scale * x + self.bias0 + self.gm;
+        if self.white > 0.0 {
+            let n2: f64 = StandardNormal.sample(rng);
+            y += self.white * n2;
+        }
         if let Some(f) = &mut self.lpf {
             if !self.started {
                 f.settle(y);
@@ -276,12 +294,25 @@ impl MemsChip {
     /// One sample: the ideal specific force f (m/s²) and angular rate w (rad/s) in the chip frame
     /// in, the measured [ax, ay, az, gx] out.
     pub fn sample(&mut self, f: &nalgebra::Vector3<f64>, w: &nalgebra::Vector3<f64>) -> [f64; 4] {
+        self.sample_axes(f, w, [true; 4])
+    }
+
+    /// [`MemsChip::sample`] for the axes the chip has (absent axes read 0 and draw no noise,
+    /// so a chip's stream depends only on its own axes).
+    pub fn sample_axes(
+        &mut self,
+        f: &nalgebra::Vector3<f64>,
+        w: &nalgebra::Vector3<f64>,
+        has: [bool; 4],
+    ) -> [f64; 4] {
         let fa = self.accel_mis * f;
         let wg = self.gyro_mis * w;
         let ideal = [fa.x, fa.y, fa.z, wg.x];
         let mut out = [0.0; 4];
         for i in 0..4 {
-            out[i] = self.axes[i].sample(ideal[i], &mut self.rng);
+            if has[i] {
+                out[i] = self.axes[i].sample(ideal[i], &mut self.rng);
+            }
         }
         if self.delay.is_empty() {
             for _ in 0..self.latency_samples {

@@ -308,6 +308,8 @@ pub struct PlacedChip {
     /// Pose of the chip in its body's frame.
     pub x_bs: Isometry3<f64>,
     pub chip: MemsChip,
+    /// Which of [ax, ay, az, gx] the chip has.
+    pub has: [bool; 4],
 }
 
 /// All sensors of a run and their latest readings.
@@ -350,6 +352,7 @@ impl SensorSuite {
                 );
                 PlacedChip {
                     chip: MemsChip::new(&errors, rate, seed, &spec.name),
+                    has: Axis::ALL.map(|a| spec.axes.contains(&a)),
                     body: frame.body,
                     x_bs: frame.x_bf * x_fs,
                     spec,
@@ -393,7 +396,7 @@ impl SensorSuite {
         for (i, c) in self.chips.iter_mut().enumerate() {
             let (f, w) = Self::ideal_reading(&c.x_bs, &motions[c.body], g_w);
             self.ideal[i] = [f.x, f.y, f.z, w.x];
-            self.measured[i] = c.chip.sample(&f, &w);
+            self.measured[i] = c.chip.sample_axes(&f, &w, c.has);
         }
     }
 

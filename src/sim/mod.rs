@@ -631,11 +631,13 @@ impl Sim {
             a.u = ui.clamp(-1.0, 1.0);
         }
         self.estimate();
-        self.fill_row();
-        sink.row(&self.row)?;
-        if let Some(s) = &self.sensors {
-            s.fill_row(self.t_s, &self.q, &mut self.sensor_row);
-            sink.sensor_row(&self.sensor_row)?;
+        if sink.wants_rows() {
+            self.fill_row();
+            sink.row(&self.row)?;
+            if let Some(s) = &self.sensors {
+                s.fill_row(self.t_s, &self.q, &mut self.sensor_row);
+                sink.sensor_row(&self.sensor_row)?;
+            }
         }
         for _ in 0..self.steps_per_tick {
             self.physics_step()?;

@@ -20,6 +20,10 @@ pub trait Sink {
     fn sensor_row(&mut self, _values: &[f64]) -> Result<()> {
         Ok(())
     }
+    /// Whether the sink uses rows at all (a headless run skips building them).
+    fn wants_rows(&self) -> bool {
+        true
+    }
 }
 
 /// Discards everything (benchmarks, sweeps).
@@ -31,6 +35,9 @@ impl Sink for NullSink {
     }
     fn row(&mut self, _: &[f64]) -> Result<()> {
         Ok(())
+    }
+    fn wants_rows(&self) -> bool {
+        false
     }
 }
 
