@@ -47,3 +47,27 @@ fn default_mems_joint_angle_error_is_within_two_milliradians_rms() {
         assert!(e > 1e-5);
     }
 }
+
+/// RMS error of the encoder's eq. (18) acceleration on a slow sine motion (|q̇| ≤ 0.13 rad/s).
+fn encoder_accel_error(extra: &[&str]) -> f64 {
+    let mut sets = vec![
+        "inputs={lift=[{kind=\"sine\",amplitude=0.08,freq_hz=0.4,t_s=0.5}],tilt=[{kind=\"sine\",amplitude=0.08,freq_hz=0.3,t_s=0.5}]}",
+        "duration_s=10",
+        "estimation.estimators=[\"encoder\", \"truth\"]",
+    ];
+    sets.extend_from_slice(extra);
+    let (rec, _) = common::run("hiab_valve_steps.toml", &sets);
+    let (a, ae) = (rec.column("lift_qdd"), rec.column("lift_qdd_est_encoder"));
+    rms(&a[250..], &ae[250..])
+}
+
+#[test]
+fn interpolation_error_not_quantisation_makes_the_encoder_acceleration_noisy_at_slow_speed() {
+    // Rule (the paper's Fig. 5): differentiating twice, the ±1 % interpolation error of a
+    // 5000-line sine encoder dominates; 2e6-count quantisation alone adds far less.
+    let lag_only = encoder_accel_error(&["sensors.ideal_encoder=true"]);
+    let quantised = encoder_accel_error(&["sensors.encoder.interpolation_error_fraction=0"]);
+    let full = encoder_accel_error(&[]);
+    assert!(quantised > 3.0 * lag_only, "quantisation {quantised:.3} vs lag {lag_only:.3} rad/s²");
+    assert!(full > 5.0 * quantised, "interpolation {full:.3} vs quantisation {quantised:.3} rad/s²");
+}
