@@ -2,8 +2,11 @@
 //! configured error model (IEEE Std 952). The noise density N is the data sheets' one-sided
 //! amplitude density (rms over a bandwidth B is N√B), for which white noise gives
 //! σ(τ) = N/√(2τ): N is fitted as σ(τ)√(2τ) averaged over 0.2 s ≤ τ ≤ 2 s. The bias
-//! instability B is the floor that remains once the white part is removed,
-//! B = max_τ √(σ²(τ) − N²/(2τ)) / 0.664 over 2 s ≤ τ ≤ T/20.
+//! instability B is the floor that remains once the white part is removed: the residual
+//! σ²(τ) − N²/(2τ) over 2 s ≤ τ ≤ T/20 is fitted (weighted least squares, weights from the
+//! number of clusters) by the Allan variance of a Gauss–Markov process,
+//! σ_b² {2[1/x − (1 − e^{−x})/x²] − (1 − e^{−x})²/x²}, x = τ/T_c, over a grid of T_c; the
+//! hump's peak 0.618 σ_b is the floor 0.664 B.
 
 use serde::Serialize;
 
@@ -99,12 +102,7 @@ pub fn allan(
         .map(|(t, s)| s * (2.0 * t).sqrt())
         .collect();
     let n_fit = white.iter().sum::<f64>() / white.len().max(1) as f64;
-    let b_fit = curve
-        .iter()
-        .filter(|(t, _)| *t >= 2.0 && *t <= duration_s / 20.0)
-        .map(|(t, s)| (s * s - n_fit * n_fit / (2.0 * t)).max(0.0).sqrt())
-        .fold(0.0, f64::max)
-        / 0.664;
+    let b_fit = fit_bias_instability(&curve, n_fit, duration_s);
     let spec = if idx == 2 {
         &errors.accel
     } else {
@@ -120,4 +118,44 @@ pub fn allan(
         bias_instability_fit: b_fit,
         bias_instability_configured: spec.bias_instability,
     })
+}
+
+/// Allan variance of a unit-variance first-order Gauss–Markov process at x = τ/T_c.
+pub fn gauss_markov_avar(x: f64) -> f64 {
+    let e = (-x).exp();
+    2.0 * (1.0 / x - (1.0 - e) / (x * x)) - (1.0 - e).powi(2) / (x * x)
+}
+
+fn fit_bias_instability(curve: &[(f64, f64)], n_fit: f64, duration_s: f64) -> f64 {
+    let pts: Vec<(f64, f64, f64)> = curve
+        .iter()
+        .filter(|(t, _)| *t >= 2.0 && *t <= duration_s / 20.0)
+        .map(|&(t, s)| {
+            // Relative variance of an overlapping Allan variance estimate ≈ τ/T (clusters).
+            let w = (duration_s / t) / (s * s).powi(2);
+            (t, s * s - n_fit * n_fit / (2.0 * t), w)
+        })
+        .collect();
+    let mut best = (f64::INFINITY, 0.0);
+    for k in 0..200 {
+        let tc = 10f64.powf(k as f64 / 40.0); // 1 s … 1e5 s
+        let (mut num, mut den) = (0.0, 0.0);
+        for &(t, r, w) in &pts {
+            let g = gauss_markov_avar(t / tc);
+            num += w * g * r;
+            den += w * g * g;
+        }
+        if den <= 0.0 {
+            continue;
+        }
+        let var = (num / den).max(0.0);
+        let cost: f64 = pts
+            .iter()
+            .map(|&(t, r, w)| w * (r - var * gauss_markov_avar(t / tc)).powi(2))
+            .sum();
+        if cost < best.0 {
+            best = (cost, var);
+        }
+    }
+    0.618 * best.1.sqrt() / 0.664
 }

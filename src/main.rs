@@ -77,12 +77,13 @@ enum Command {
         /// Axis to record.
         #[arg(long, value_enum, default_value = "az")]
         axis: boomlab::allan::AllanAxis,
-        /// Recorded time (s); the floor needs about 20× the bias correlation time.
-        #[arg(long, default_value_t = 20000.0)]
-        duration: f64,
-        /// Sampling rate (Hz).
-        #[arg(long, default_value_t = 200.0)]
-        rate: f64,
+        /// Recorded time (s) [default: 20000 for az, 400000 for gx]; the floor needs about
+        /// 20× the bias correlation time, and the gyro's lies under its white noise until ~2000 s.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Sampling rate (Hz) [default: 200 for az, 50 for gx].
+        #[arg(long)]
+        rate: Option<f64>,
         /// Where to write the curve (CSV: tau_s, adev).
         #[arg(long, default_value = "runs/allan.csv")]
         out: PathBuf,
@@ -277,6 +278,9 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
         } => {
             let src = source(&scene)?;
             let (sc, _) = boomlab::scene::load(&src, &sets)?;
+            let gyro = axis == boomlab::allan::AllanAxis::Gx;
+            let duration = duration.unwrap_or(if gyro { 400_000.0 } else { 20_000.0 });
+            let rate = rate.unwrap_or(if gyro { 50.0 } else { 200.0 });
             let r = boomlab::allan::allan(&sc.sensors.errors(), axis, duration, rate, sc.seed)?;
             if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir)

@@ -1,6 +1,6 @@
 //! Rule: the MEMS error model produces the noise it is configured with: the Allan deviation of a
-//! static default (SCC1300-like) axis gives back the white-noise density within 20 % on the
-//! accelerometer and the gyro, and the accelerometer's bias instability within 20 % (IEEE 952).
+//! static default (SCC1300-like) axis gives back the white-noise density and the bias
+//! instability within 20 %, on the accelerometer and on the gyro (IEEE 952).
 
 use boomlab::allan::{allan, AllanAxis};
 use boomlab::sensors::mems::MemsErrors;
@@ -19,11 +19,18 @@ fn allan_deviation_recovers_the_configured_noise() {
         (ratio_b - 1.0).abs() < 0.2,
         "accelerometer bias instability ratio {ratio_b}"
     );
-    let g = allan(&e, AllanAxis::Gx, 2000.0, 200.0, 1).unwrap();
+    // The gyro's 1 °/h floor lies below its white noise up to ~2000 s: a long record, sampled
+    // at 50 Hz (the 50 Hz anti-alias filter then passes through; τ ≥ 0.2 s is unaffected).
+    let g = allan(&e, AllanAxis::Gx, 400_000.0, 50.0, 1).unwrap();
     let ratio_g = g.noise_density_fit / g.noise_density_configured;
     assert!(
         (ratio_g - 1.0).abs() < 0.2,
         "gyro noise density ratio {ratio_g}"
+    );
+    let ratio_gb = g.bias_instability_fit / g.bias_instability_configured;
+    assert!(
+        (ratio_gb - 1.0).abs() < 0.2,
+        "gyro bias instability ratio {ratio_gb}"
     );
     // White noise: the curve falls as τ^(−1/2) at short τ.
     let (t1, s1) = a.curve.iter().copied().find(|(t, _)| *t >= 0.2).unwrap();

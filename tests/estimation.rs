@@ -68,6 +68,12 @@ fn interpolation_error_not_quantisation_makes_the_encoder_acceleration_noisy_at_
     let lag_only = encoder_accel_error(&["sensors.ideal_encoder=true"]);
     let quantised = encoder_accel_error(&["sensors.encoder.interpolation_error_fraction=0"]);
     let full = encoder_accel_error(&[]);
-    assert!(quantised > 3.0 * lag_only, "quantisation {quantised:.3} vs lag {lag_only:.3} rad/s²");
-    assert!(full > 5.0 * quantised, "interpolation {full:.3} vs quantisation {quantised:.3} rad/s²");
+    assert!(
+        quantised > 3.0 * lag_only,
+        "quantisation {quantised:.3} vs lag {lag_only:.3} rad/s²"
+    );
+    assert!(
+        full > 5.0 * quantised,
+        "interpolation {full:.3} vs quantisation {quantised:.3} rad/s²"
+    );
 }
