@@ -7,6 +7,7 @@
 
 pub mod allan;
 pub mod bench;
+pub mod control;
 pub mod error;
 pub mod estimation;
 pub mod hydraulics;

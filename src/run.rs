@@ -62,6 +62,8 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         error: result.as_ref().err().map(|e| e.to_string()),
         control_ticks: recording.rows.len(),
         physics_steps: sim.physics_steps,
+        e_c_max_m: Summary::e_c_from(&recording).0,
+        e_c_rms_m: Summary::e_c_from(&recording).1,
         joints: Summary::joints_from(&recording, &joints),
     };
     recording.write_csv(&out_dir.join("telemetry.csv"))?;

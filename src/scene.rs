@@ -53,6 +53,12 @@ pub struct Scene {
     pub sensors: crate::sensors::SensorsScene,
     #[serde(default)]
     pub estimation: crate::estimation::EstimationScene,
+    /// A Cartesian path for the tip (references, e_c).
+    #[serde(default)]
+    pub path: Option<crate::control::PathScene>,
+    /// Closed-loop control of every actuated joint (excludes `inputs`).
+    #[serde(default)]
+    pub control: Option<crate::control::ControlScene>,
     #[serde(default)]
     pub output: Output,
 }
@@ -738,6 +744,27 @@ impl Scene {
                 e.feedback.name()
             ));
         }
+        if let Some(c) = &self.control {
+            if !self.inputs.is_empty() {
+                return Err(
+                    "field `control`: a controlled scene takes no open-loop `inputs`".into(),
+                );
+            }
+            c.validate(model)?;
+        }
+        if let Some(p) = &self.path {
+            let boom = crate::control::kinematics::Boom2::from_model(model, &self.output.tip_frame)
+                .map_err(|e| format!("field `path`: {e}"))?;
+            let path = crate::control::PathRef::new(p, boom)?;
+            path.check_reachable(model, self.rates.control_hz)?;
+            if path.end_s() > self.duration_s {
+                return Err(format!(
+                    "field `duration_s`: {} s ends before the path does ({:.2} s)",
+                    self.duration_s,
+                    path.end_s()
+                ));
+            }
+        }
         if model.frame(&self.output.tip_frame).is_none() {
             return Err(format!(
                 "field `output.tip_frame`: the machine has no link `{}`",
@@ -759,14 +786,22 @@ impl Scene {
 
     /// The initial joint coordinates: given, else 0 clamped into the limits.
     pub fn initial_positions(&self, model: &MachineModel) -> Vec<f64> {
+        // With a path, joints not given start where the path does.
+        let on_path = self.path.as_ref().and_then(|p| {
+            let boom = crate::control::kinematics::Boom2::from_model(model, &self.output.tip_frame)
+                .ok()?;
+            boom.inverse(*p.points_m.first()?)
+        });
         model
             .joints
             .iter()
-            .map(|j| {
+            .enumerate()
+            .map(|(k, j)| {
                 self.initial
                     .positions
                     .get(&j.name)
                     .copied()
+                    .or_else(|| on_path.map(|q| q[k]))
                     .unwrap_or_else(|| match j.limits {
                         Some((lo, hi)) => 0.0f64.clamp(lo, hi),
                         None => 0.0,

@@ -195,6 +195,42 @@ fn bad_scenes_and_overrides_are_refused_with_one_line_and_exit_2() {
         &["inputs.lift", "unknown variant `wobble`"],
     );
     assert_bad_input(&run_set("novalue"), &["--set novalue", "KEY=VALUE"]);
+    // Paths and controllers.
+    let path_set = |kv: &str| {
+        boomlab(&[
+            "run",
+            "scenes/hiab_path_p_encoder.toml",
+            "--set",
+            kv,
+            "--out",
+            d.to_str().unwrap(),
+        ])
+    };
+    assert_bad_input(
+        &path_set("path.points_m=[[4.0, 0.5], [2.0, 0.5]]"),
+        &[
+            "hiab_path_p_encoder.toml",
+            "path: point (",
+            "at t = ",
+            "out of the boom's reach",
+        ],
+    );
+    assert_bad_input(
+        &path_set("path.points_m=[[1.8, 0.4], [1.0, -1.5]]"),
+        &["path: point (", "needs joint `", "outside its limits"],
+    );
+    assert_bad_input(
+        &path_set("path.segment_s=0"),
+        &["path.segments_s", "not positive"],
+    );
+    assert_bad_input(
+        &path_set("control.kp.lift=-2"),
+        &["control.kp.lift", "not negative"],
+    );
+    assert_bad_input(
+        &path_set("control.kind=\"bangbang\""),
+        &["control.kind", "unknown variant `bangbang`"],
+    );
     // Sensors and estimators.
     assert_bad_input(
         &run_set("sensors.mems=[{name = \"far\", link = \"link1\", position_m = [0.0, 0.5, 3.0]}]"),

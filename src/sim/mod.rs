@@ -11,6 +11,8 @@
 
 use nalgebra::{DMatrix, DVector, Point3, Vector3};
 
+use crate::control::kinematics::Boom2;
+use crate::control::{Controller, PathRef};
 use crate::error::{Error, Result};
 use crate::estimation::{self, Estimator, EstimatorInput, Feedback, JointEstimate};
 use crate::hydraulics::{Actuator, ActuatorState, CylinderForce};
@@ -89,6 +91,13 @@ pub struct Sim {
     motions: Vec<BodyMotion>,
     sensor_columns: Vec<String>,
     sensor_row: Vec<f64>,
+    /// The path being tracked, its joint and tip references and the tracking error e_c (m).
+    pub path: Option<PathRef>,
+    pub controller: Option<Controller>,
+    pub q_ref: Vec<f64>,
+    pub tip_ref: [f64; 2],
+    pub e_c: f64,
+    cmd: Vec<f64>,
 }
 
 fn body_point(model: &MachineModel, frame: &str) -> Option<BodyPoint> {
@@ -223,7 +232,18 @@ impl Sim {
             motions: Vec::new(),
             sensor_columns: Vec::new(),
             sensor_row: Vec::new(),
+            path: None,
+            controller: None,
+            q_ref: Vec::new(),
+            tip_ref: [0.0; 2],
+            e_c: 0.0,
+            cmd: Vec::new(),
         };
+        sim.q_ref = sim.q.clone();
+        if let Some(p) = &scene.path {
+            let boom = Boom2::from_model(&sim.model, &scene.output.tip_frame).map_err(input_err)?;
+            sim.path = Some(PathRef::new(p, boom).map_err(input_err)?);
+        }
         sim.update_cylinder_kinematics();
         if sim.scene.hydraulics.enabled {
             sim.check_step_stability().map_err(input_err)?;
@@ -269,6 +289,10 @@ impl Sim {
             .position(|k| *k == scene.estimation.feedback)
             .expect("validated feedback");
         sim.estimates = vec![vec![JointEstimate::default(); n]; sim.estimators.len()];
+        if let Some(c) = &scene.control {
+            sim.controller = Some(Controller::new(c, &sim.model, scene.estimation.feedback));
+        }
+        sim.update_reference();
         sim.columns = sim.make_columns();
         if sim.scene.hydraulics.enabled {
             sim.set_equilibrium_pressures().map_err(input_err)?;
@@ -383,6 +407,12 @@ impl Sim {
             }
         }
         c.extend(["tip_x".into(), "tip_y".into(), "energy_j".into()]);
+        if self.path.is_some() {
+            for j in &self.model.joints {
+                c.push(format!("{}_q_ref", j.name));
+            }
+            c.extend(["tip_x_ref".into(), "tip_y_ref".into(), "e_c".into()]);
+        }
         for j in &self.model.joints {
             for s in ["q", "qd", "qdd"] {
                 c.push(format!("{}_{s}_fb", j.name));
@@ -460,6 +490,10 @@ impl Sim {
         }
         let (x, y) = self.tip_xy();
         row.extend([x, y, self.mechanical_energy()]);
+        if self.path.is_some() {
+            row.extend_from_slice(&self.q_ref);
+            row.extend([self.tip_ref[0], self.tip_ref[1], self.e_c]);
+        }
         for f in &self.fb {
             row.extend([f.q, f.qd, f.qdd]);
         }
@@ -627,10 +661,26 @@ impl Sim {
 
     /// One control tick: hold `u` (one per actuator), emit the row at the tick's start, step.
     pub fn tick(&mut self, u: &[f64], sink: &mut dyn Sink) -> Result<()> {
-        for (a, &ui) in self.actuators.iter_mut().zip(u) {
+        self.estimate();
+        let mut cmd = std::mem::take(&mut self.cmd);
+        cmd.clear();
+        cmd.extend_from_slice(u);
+        self.update_reference();
+        // The controller engages once the sensors' standstill calibration is over: the valves
+        // stay closed until then (a moving machine would corrupt the gyro biases).
+        let engaged = self.t_s >= self.scene.estimation.bias_calibration_s;
+        if let (Some(c), true) = (&mut self.controller, engaged) {
+            let dt = 1.0 / self.scene.rates.control_hz;
+            let mut per_joint = vec![0.0; self.model.joints.len()];
+            c.update(&self.q_ref, &self.fb, dt, &mut per_joint);
+            for (k, a) in self.actuators.iter().enumerate() {
+                cmd[k] = per_joint[a.joint];
+            }
+        }
+        for (a, &ui) in self.actuators.iter_mut().zip(&cmd) {
             a.u = ui.clamp(-1.0, 1.0);
         }
-        self.estimate();
+        self.cmd = cmd;
         if sink.wants_rows() {
             self.fill_row();
             sink.row(&self.row)?;
@@ -643,6 +693,19 @@ impl Sim {
             self.physics_step()?;
         }
         Ok(())
+    }
+
+    /// The path's references at the current time (or the initial pose held), and e_c.
+    fn update_reference(&mut self) {
+        if let Some(p) = &self.path {
+            let tip = p.tip_at(self.t_s);
+            if let Some(q) = p.boom.inverse(tip) {
+                self.q_ref.copy_from_slice(&q);
+            }
+            self.tip_ref = tip;
+            let (x, y) = self.tip_xy();
+            self.e_c = ((tip[0] - x).powi(2) + (tip[1] - y).powi(2)).sqrt();
+        }
     }
 
     /// Number of control ticks in the scene's duration.

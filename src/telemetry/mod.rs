@@ -141,10 +141,29 @@ pub struct Summary {
     pub error: Option<String>,
     pub control_ticks: usize,
     pub physics_steps: u64,
+    /// Tracking error e_c (eq. 22) of a path run: max and RMS over the run (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_c_max_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_c_rms_m: Option<f64>,
     pub joints: std::collections::BTreeMap<String, JointSummary>,
 }
 
 impl Summary {
+    /// (max, RMS) of the `e_c` column, if the run tracked a path.
+    pub fn e_c_from(rec: &Recording) -> (Option<f64>, Option<f64>) {
+        let Some(i) = rec.index("e_c") else {
+            return (None, None);
+        };
+        if rec.rows.is_empty() {
+            return (None, None);
+        }
+        let max = rec.rows.iter().map(|r| r[i]).fold(0.0, f64::max);
+        let rms =
+            (rec.rows.iter().map(|r| r[i] * r[i]).sum::<f64>() / rec.rows.len() as f64).sqrt();
+        (Some(max), Some(rms))
+    }
+
     /// Joint figures from a recording's `J_*` columns.
     pub fn joints_from(
         rec: &Recording,

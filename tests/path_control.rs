@@ -1,0 +1,63 @@
+//! Rule: the paper's default path is reachable on the HIAB URDF and tracked in closed loop: the
+//! run starts on the path (e_c = 0), the tip in telemetry is the closed-form forward kinematics
+//! of the true joint angles, the quintic segments are rest-to-rest, and a P controller below the
+//! stability limit follows the whole path stably, unsaturated, with the same e_c from encoder or
+//! MEMS feedback.
+
+mod common;
+
+use boomlab::control::kinematics::Boom2;
+use boomlab::control::quintic;
+
+#[test]
+fn quintic_segments_are_rest_to_rest() {
+    let (s0, v0, a0) = quintic(0.0);
+    let (s1, v1, a1) = quintic(1.0);
+    assert_eq!((s0, v0, a0), (0.0, 0.0, 0.0));
+    assert!((s1 - 1.0).abs() < 1e-15 && v1.abs() < 1e-15 && a1.abs() < 1e-12);
+    // Peak speed 15/8 of the mean at mid-segment.
+    assert!((quintic(0.5).1 - 1.875).abs() < 1e-12);
+}
+
+#[test]
+fn p_control_tracks_the_default_path_stably_from_either_feedback() {
+    let mut e_c_max = Vec::new();
+    for fb in ["encoder", "mems"] {
+        let f = format!("estimation.feedback=\"{fb}\"");
+        let (rec, sim) = common::run("hiab_path_p_encoder.toml", &[&f]);
+        let boom = Boom2::from_model(&sim.model, "payload").unwrap();
+        assert!((boom.l1 - 1.6).abs() < 1e-12 && (boom.l2 - 1.65).abs() < 1e-12);
+        let (q1, q2) = (rec.column("lift_q"), rec.column("tilt_q"));
+        let (x, y) = (rec.column("tip_x"), rec.column("tip_y"));
+        for k in (0..q1.len()).step_by(97) {
+            let p = boom.forward([q1[k], q2[k]]);
+            assert!(
+                (p[0] - x[k]).abs() < 1e-9 && (p[1] - y[k]).abs() < 1e-9,
+                "FK disagrees with the model at row {k}"
+            );
+        }
+        let e_c = rec.column("e_c");
+        assert!(e_c[0] < 1e-9, "{fb}: starts off the path by {} m", e_c[0]);
+        let max = e_c.iter().copied().fold(0.0, f64::max);
+        assert!(max > 0.01 && max < 0.3, "{fb}: e_c max {max} m");
+        // Stable and unsaturated: the commands stay well inside ±1 and the joints settle at the end.
+        for j in ["lift", "tilt"] {
+            let u = rec.column(&format!("{j}_u"));
+            assert!(u.iter().all(|v| v.abs() < 0.9), "{fb}: {j} saturates");
+            let qd = rec.column(&format!("{j}_qd"));
+            let tail = &qd[qd.len() - 250..];
+            assert!(
+                tail.iter().all(|v| v.abs() < 0.02),
+                "{fb}: {j} still moving at the end"
+            );
+        }
+        e_c_max.push(max);
+    }
+    let rel = (e_c_max[0] - e_c_max[1]).abs() / e_c_max[0];
+    assert!(
+        rel < 0.25,
+        "encoder {} m vs MEMS {} m",
+        e_c_max[0],
+        e_c_max[1]
+    );
+}
