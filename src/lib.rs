@@ -19,5 +19,6 @@ pub mod scene;
 pub mod sensors;
 pub mod sim;
 pub mod telemetry;
+pub mod tune;
 
 pub use error::{Error, Result};

@@ -91,6 +91,17 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Tune P and state-feedback gains on the simulated machine the way the paper did.
+    Tune {
+        /// Base scene (machine, hydraulics, sensors) [default: scenes/hiab_path_p_encoder.toml].
+        scene: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Overrides of the base scene, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Validate a scene or a URDF without running it.
     Check {
         /// A scene (.toml) or a URDF (.urdf).
@@ -317,6 +328,45 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 r.bias_instability_configured,
                 r.bias_instability_fit / r.bias_instability_configured
             );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Tune { scene, json, sets } => {
+            let src = match scene {
+                Some(p) => SceneSource::from_file(&p)?,
+                None => SceneSource::from_file(&PathBuf::from(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/scenes/hiab_path_p_encoder.toml"
+                )))?,
+            };
+            let t = boomlab::tune::tune(&src, &sets)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&t).expect("json"));
+                return Ok(ExitCode::SUCCESS);
+            }
+            println!(
+                "{:<8} {:<6} {:>9} {:>9} {:>9} {:>9} {:>11}   paper (Table II, Sect. III.A)",
+                "feedback", "joint", "P Kp lim", "SFC Kp", "SFC Ka", "Ka ceil", "SFC Kp lim"
+            );
+            for (fb, per) in &t {
+                for (j, g) in per {
+                    let paper = match (j.as_str(), fb.as_str()) {
+                        ("lift", "encoder") => "P 5.75; SFC Kp 15, Ka 0.025",
+                        ("lift", _) => "P 5.75; SFC Kp 15, Ka 0.05",
+                        ("tilt", "encoder") => "P 5.75; SFC Kp 10, Ka 0.011",
+                        _ => "P 5.75; SFC Kp 10, Ka 0.02",
+                    };
+                    println!(
+                        "{:<8} {:<6} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>11.3}   {paper}",
+                        fb,
+                        j,
+                        g.p_kp_limit,
+                        g.sfc_kp,
+                        g.sfc_ka,
+                        g.sfc_ka_ceiling,
+                        g.sfc_kp / 0.8
+                    );
+                }
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { file, sets } => {
