@@ -7,6 +7,7 @@
 
 pub mod allan;
 pub mod bench;
+pub mod compare;
 pub mod control;
 pub mod error;
 pub mod estimation;

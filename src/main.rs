@@ -101,6 +101,18 @@ enum Command {
         /// Overrides of the base scene, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Write the result as the `tuned` preset (scenes/tuned_gains.toml; rebuild to embed it).
+        #[arg(long)]
+        write: Option<PathBuf>,
+    },
+    /// The paper's experiment: the default path with P and SFC, encoder and MEMS feedback.
+    Compare {
+        /// Gain preset: tuned or paper.
+        #[arg(long, default_value = "tuned")]
+        gains: String,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Validate a scene or a URDF without running it.
     Check {
@@ -330,7 +342,12 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Tune { scene, json, sets } => {
+        Command::Tune {
+            scene,
+            json,
+            sets,
+            write,
+        } => {
             let src = match scene {
                 Some(p) => SceneSource::from_file(&p)?,
                 None => SceneSource::from_file(&PathBuf::from(concat!(
@@ -339,6 +356,15 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 )))?,
             };
             let t = boomlab::tune::tune(&src, &sets)?;
+            if let Some(path) = &write {
+                let text = format!(
+                    "# The `tuned` gain preset, written by `boomlab tune --write` (the paper's procedure, Sect. III.A,\n# on the simulated machine): per feedback source and joint. p_kp and sfc_kp keep 80 % of the\n# stability limits found, sfc_ka half of the Ka ceiling.\n{}",
+                    toml::to_string(&t).expect("toml")
+                );
+                std::fs::write(path, text)
+                    .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+                println!("wrote {}", path.display());
+            }
             if json {
                 println!("{}", serde_json::to_string_pretty(&t).expect("json"));
                 return Ok(ExitCode::SUCCESS);
@@ -366,6 +392,67 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                         g.sfc_kp / 0.8
                     );
                 }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Compare { gains, json } => {
+            if gains != "tuned" && gains != "paper" {
+                return Err(Error::Input(format!(
+                    "compare: --gains must be tuned or paper, got `{gains}`"
+                )));
+            }
+            let path_scene = PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/scenes/hiab_path_p_encoder.toml"
+            ));
+            let src = SceneSource::from_file(&path_scene)?;
+            let ids =
+                boomlab::identify::identify(&SceneSource::embedded_default(), &Default::default())?;
+            let table_i: Vec<_> = ["lift", "tilt"]
+                .iter()
+                .filter_map(|j| ids.get(*j).map(|i| i.figures.clone()))
+                .collect();
+            let rows = boomlab::compare::compare(&src, &gains, &table_i)?;
+            if json {
+                println!("{}", serde_json::json!({ "rows": rows }));
+                return Ok(ExitCode::SUCCESS);
+            }
+            println!("The default path, {gains} gains (damping: eq. 14 with the identified Table I; open loop δ_n {:.3} / {:.3})", table_i[0].delta_n, table_i[1].delta_n);
+            println!(
+                "{:<4} {:<8} {:>15} {:>17} {:>7} {:>10} {:>10} {:>10} {:>15}",
+                "ctrl",
+                "feedback",
+                "Kp lift/tilt",
+                "Ka lift/tilt",
+                "stable",
+                "e_c max m",
+                "e_c rms m",
+                "u rate rms",
+                "damping l/t"
+            );
+            for r in &rows {
+                println!(
+                    "{:<4} {:<8} {:>7.3}/{:<7.3} {:>8.4}/{:<8.4} {:>7} {:>10.4} {:>10.4} {:>10.3} {:>7.3}/{:<7.3}",
+                    r.controller, r.feedback, r.kp[0], r.kp[1], r.ka[0], r.ka[1], r.stable, r.e_c_max_m, r.e_c_rms_m, r.u_rate_rms, r.predicted_damping[0], r.predicted_damping[1]
+                );
+            }
+            let find = |c: &str, f: &str| {
+                rows.iter()
+                    .find(|r| r.controller == c && r.feedback == f)
+                    .map(|r| r.e_c_max_m)
+                    .unwrap_or(f64::NAN)
+            };
+            for f in ["encoder", "mems"] {
+                println!(
+                    "SFC against P, {f}: max e_c {:+.0} %",
+                    100.0 * (find("sfc", f) / find("p", f) - 1.0)
+                );
+            }
+            for c in ["p", "sfc"] {
+                println!(
+                    "MEMS against encoder, {c}: max e_c {:+.0} %",
+                    100.0 * (find(c, "mems") / find(c, "encoder") - 1.0)
+                );
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -1,12 +1,13 @@
 //! `boomlab tune`: the paper's tuning procedure (Sect. III.A) on the simulated machine, per joint
 //! and per feedback source.
 //!
-//! The experiment: the boom at the centre of the default path, the joint under test closed-loop
+//! The experiment: the boom at the centre or a corner of the default path, the joint under test closed-loop
 //! on the chosen feedback, the other joint's valve closed; after the sensors' standstill
 //! calibration the reference steps by 0.05 rad and is held. **Oscillation has begun** when, in
 //! the window 2.5–3.5 s after the step, the true joint error still swings (peak to peak) by more
 //! than 2 mrad and by more than half of its swing 0.5–1.5 s after the step (a sustained or
-//! growing oscillation), or the valve command still swings by more than 0.3 (chatter).
+//! growing oscillation), or the valve command still swings by more than 0.3 (chatter), at any
+//! of the five poses.
 //!
 //! The procedure: raise Kp until oscillation begins (bisection): that limit is P control's
 //! largest stable gain. Then, at 80 % of it, raise Ka until oscillation begins again — the
@@ -43,7 +44,11 @@ pub struct TunedJoint {
 /// The preset `tuned`: by feedback source (`encoder`, `mems`), then joint.
 pub type TunedGains = BTreeMap<String, BTreeMap<String, TunedJoint>>;
 
-/// Whether the step experiment oscillates with gains (kp, ka) on `joint` with `feedback`.
+/// The poses the step experiment is run at: the default path's centre and corners (the loop's
+/// stability depends on the pose through the inertia, the moment arms and the oil volumes).
+pub const POSES_M: [[f64; 2]; 5] = [[2.2, 0.8], [1.8, 0.4], [2.6, 0.4], [2.6, 1.2], [1.8, 1.2]];
+
+/// Whether the step experiment oscillates at any of [`POSES_M`].
 pub fn oscillates(
     source: &SceneSource,
     sets: &[String],
@@ -52,18 +57,38 @@ pub fn oscillates(
     kp: f64,
     ka: f64,
 ) -> Result<bool> {
+    for pose in POSES_M {
+        if oscillates_at(source, sets, joint, feedback, kp, ka, pose)? {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
+/// Whether the step experiment oscillates with gains (kp, ka) on `joint` with `feedback`, the tip
+/// at `pose` (m).
+#[allow(clippy::too_many_arguments)]
+pub fn oscillates_at(
+    source: &SceneSource,
+    sets: &[String],
+    joint: &str,
+    feedback: EstimatorKind,
+    kp: f64,
+    ka: f64,
+    pose: [f64; 2],
+) -> Result<bool> {
     let (mut sc, model) = scene::load(source, sets)?;
     let j = model
         .joint_index(joint)
         .ok_or_else(|| Error::Input(format!("tune: no joint `{joint}`")))?;
-    // At the centre of the default path, no path: the reference is held and stepped by hand.
+    // At the pose, no path: the reference is held and stepped by hand.
     sc.path = None;
     sc.inputs.clear();
     sc.duration_s = 4.0;
     let centre = crate::control::kinematics::Boom2::from_model(&model, &sc.output.tip_frame)
         .map_err(Error::Input)?
-        .inverse([2.2, 0.8])
-        .ok_or_else(|| Error::Input("tune: the path centre is out of reach".into()))?;
+        .inverse(pose)
+        .ok_or_else(|| Error::Input(format!("tune: pose {pose:?} is out of reach")))?;
     for (k, jt) in model.joints.iter().enumerate() {
         sc.initial.positions.insert(jt.name.clone(), centre[k]);
     }

@@ -61,3 +61,54 @@ fn p_control_tracks_the_default_path_stably_from_either_feedback() {
         e_c_max[1]
     );
 }
+
+#[test]
+fn eq_14_with_the_identified_table_i_gives_the_papers_predicted_damping() {
+    // Rule: δ' = (2δ + Ka K_qa ω_n) / (2√(1 + Kv K_qa)) with Table II's gains; the paper states
+    // 0.64 / 0.39 (MEMS) and 0.34 / 0.24 (encoder) for its Table I. The simulated machine's
+    // identified Table I must give the same within 0.03.
+    let src = boomlab::scene::SceneSource::from_file(&common::scene_path("hiab_valve_steps.toml"))
+        .unwrap();
+    let ids = boomlab::identify::identify(&src, &Default::default()).unwrap();
+    let d = |j: &str, ka: f64| {
+        let f = &ids[j].figures;
+        (2.0 * f.delta_n + ka * f.k_qa_rad_s * f.omega_n_rad_s) / 2.0
+    };
+    for (j, ka, paper) in [
+        ("lift", 0.05, 0.64),
+        ("tilt", 0.02, 0.39),
+        ("lift", 0.025, 0.34),
+        ("tilt", 0.011, 0.24),
+    ] {
+        let got = d(j, ka);
+        assert!(
+            (got - paper).abs() < 0.03,
+            "{j} Ka {ka}: δ' {got:.3} vs the paper's {paper}"
+        );
+    }
+}
+
+#[test]
+fn tuned_p_gains_track_the_path_stably_from_both_sources() {
+    // Rule: the `tuned` P gains (80 % of the stability limit boomlab tune finds) keep the whole
+    // path stable: the joints are at rest in the last second and no command saturates.
+    for fb in ["encoder", "mems"] {
+        let f = format!("estimation.feedback=\"{fb}\"");
+        let (rec, _) = common::run("hiab_path_p_encoder.toml", &["control.gains=\"tuned\"", &f]);
+        for j in ["lift", "tilt"] {
+            let qd = rec.column(&format!("{j}_qd"));
+            assert!(
+                qd[qd.len() - 500..].iter().all(|v| v.abs() < 0.02),
+                "{fb}: {j} oscillates at the end"
+            );
+            assert!(
+                rec.column(&format!("{j}_u"))
+                    .iter()
+                    .all(|v| v.abs() < 0.999),
+                "{fb}: {j} saturates"
+            );
+        }
+        let e = rec.column("e_c").into_iter().fold(0.0, f64::max);
+        assert!(e < 0.25, "{fb}: e_c max {e} m");
+    }
+}

@@ -170,6 +170,17 @@ pub enum GainPreset {
     Custom,
     /// The paper's: P Kp 5.75 (Sect. III.A); SFC Table II with the Ka of the feedback source.
     Paper,
+    /// `boomlab tune`'s result for the feedback source (`scenes/tuned_gains.toml`).
+    Tuned,
+}
+
+/// The shipped `tuned` preset (written by `boomlab tune --write`).
+pub const TUNED_GAINS_TEXT: &str = include_str!("../../scenes/tuned_gains.toml");
+
+/// The `tuned` preset as (source → joint → gains).
+pub fn tuned_gains() -> Result<crate::tune::TunedGains, String> {
+    toml::from_str(TUNED_GAINS_TEXT)
+        .map_err(|e| format!("scenes/tuned_gains.toml: {}", e.message()))
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -253,6 +264,29 @@ impl ControlScene {
                         kp: 5.75,
                         ..Default::default()
                     },
+                    (GainPreset::Tuned, kind) => {
+                        let source =
+                            if matches!(feedback, EstimatorKind::Mems | EstimatorKind::MemsKf) {
+                                "mems"
+                            } else {
+                                "encoder"
+                            };
+                        let t = tuned_gains()
+                            .ok()
+                            .and_then(|t| t.get(source).and_then(|m| m.get(&joint.name)).copied())
+                            .unwrap_or_default();
+                        match kind {
+                            ControllerKind::Sfc => Gains {
+                                kp: t.sfc_kp,
+                                ka: t.sfc_ka,
+                                ..Default::default()
+                            },
+                            _ => Gains {
+                                kp: t.p_kp,
+                                ..Default::default()
+                            },
+                        }
+                    }
                 }
             })
             .collect()
@@ -281,6 +315,17 @@ impl ControlScene {
                 }
                 if name == "valve_sign" && v.abs() != 1.0 {
                     return Err(format!("field `{f}`: must be +1 or -1, got {v}"));
+                }
+            }
+        }
+        if self.gains == GainPreset::Tuned {
+            let t = tuned_gains()?;
+            for j in &model.joints {
+                if !t.values().all(|m| m.contains_key(&j.name)) {
+                    return Err(format!(
+                        "field `control.gains`: the tuned preset has no gains for joint `{}`",
+                        j.name
+                    ));
                 }
             }
         }
