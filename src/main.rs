@@ -101,7 +101,7 @@ enum Command {
         /// Overrides of the base scene, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
-        /// Write the result as the `tuned` preset (scenes/tuned_gains.toml; rebuild to embed it).
+        /// Write the result as the `tuned` preset (scenes/presets/tuned_gains.toml; rebuild to embed it).
         #[arg(long)]
         write: Option<PathBuf>,
     },

@@ -170,17 +170,17 @@ pub enum GainPreset {
     Custom,
     /// The paper's: P Kp 5.75 (Sect. III.A); SFC Table II with the Ka of the feedback source.
     Paper,
-    /// `boomlab tune`'s result for the feedback source (`scenes/tuned_gains.toml`).
+    /// `boomlab tune`'s result for the feedback source (`scenes/presets/tuned_gains.toml`).
     Tuned,
 }
 
 /// The shipped `tuned` preset (written by `boomlab tune --write`).
-pub const TUNED_GAINS_TEXT: &str = include_str!("../../scenes/tuned_gains.toml");
+pub const TUNED_GAINS_TEXT: &str = include_str!("../../scenes/presets/tuned_gains.toml");
 
 /// The `tuned` preset as (source → joint → gains).
 pub fn tuned_gains() -> Result<crate::tune::TunedGains, String> {
     toml::from_str(TUNED_GAINS_TEXT)
-        .map_err(|e| format!("scenes/tuned_gains.toml: {}", e.message()))
+        .map_err(|e| format!("scenes/presets/tuned_gains.toml: {}", e.message()))
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
