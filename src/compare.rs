@@ -28,6 +28,29 @@ pub struct CompareRow {
     pub predicted_damping: Vec<f64>,
 }
 
+/// One path run with `sets` over the base scene: the recording, the finished simulation,
+/// whether the loop stayed stable (ran to the end without a blow-up, at rest within 0.02 rad/s
+/// in its last second, saturated less than 1 % of the time) and the saturated fraction.
+pub fn path_run(source: &SceneSource, sets: &[String]) -> Result<(Recording, Sim, bool, f64)> {
+    let (sc, model) = scene::load(source, sets)?;
+    let mut sim = Sim::new(&sc, model)?;
+    let mut rec = Recording::default();
+    let ok = sim.run(&mut rec).is_ok();
+    let (mut sat, mut settled) = (0usize, true);
+    let tail = sc.rates.control_hz as usize;
+    for a in &sim.actuators {
+        sat += rec
+            .column(&format!("{}_u", a.name))
+            .iter()
+            .filter(|v| v.abs() >= 0.999)
+            .count();
+        let qd = rec.column(&format!("{}_qd", a.name));
+        settled &= qd.len() > tail && qd[qd.len() - tail..].iter().all(|v| v.abs() < 0.02);
+    }
+    let frac = sat as f64 / (rec.rows.len().max(1) * sim.actuators.len().max(1)) as f64;
+    Ok((rec, sim, ok && settled && frac < 0.01, frac))
+}
+
 /// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`).
 pub fn compare(
     source: &SceneSource,
@@ -43,32 +66,22 @@ pub fn compare(
                 format!("estimation.feedback=\"{feedback}\""),
                 format!("estimation.estimators=[\"{feedback}\"]"),
             ];
-            let (sc, model) = scene::load(source, &sets)?;
-            let mut sim = Sim::new(&sc, model)?;
-            let mut rec = Recording::default();
-            let ok = sim.run(&mut rec).is_ok();
+            let (rec, sim, stable, saturated_fraction) = path_run(source, &sets)?;
             let g = sim
                 .controller
                 .as_ref()
                 .map(|c| c.gains.clone())
                 .unwrap_or_default();
             let (e_max, e_rms) = Summary::e_c_from(&rec);
-            let dt = 1.0 / sc.rates.control_hz;
-            let (mut sum, mut n, mut sat) = (0.0, 0usize, 0usize);
-            let mut settled = true;
+            let dt = 1.0 / sim.scene.rates.control_hz;
+            let (mut sum, mut n) = (0.0, 0usize);
             for a in &sim.actuators {
                 let u = rec.column(&format!("{}_u", a.name));
                 for w in u.windows(2) {
                     sum += ((w[1] - w[0]) / dt).powi(2);
                     n += 1;
                 }
-                sat += u.iter().filter(|v| v.abs() >= 0.999).count();
-                let qd = rec.column(&format!("{}_qd", a.name));
-                let tail = (sc.rates.control_hz) as usize;
-                settled &= qd.len() > tail && qd[qd.len() - tail..].iter().all(|v| v.abs() < 0.02);
             }
-            let ticks = rec.rows.len().max(1) * sim.actuators.len().max(1);
-            let saturated_fraction = sat as f64 / ticks as f64;
             let predicted_damping = g
                 .iter()
                 .zip(table_i)
@@ -82,7 +95,7 @@ pub fn compare(
                 feedback: feedback.into(),
                 kp: g.iter().map(|g| g.kp).collect(),
                 ka: g.iter().map(|g| g.ka).collect(),
-                stable: ok && settled && saturated_fraction < 0.01,
+                stable,
                 e_c_max_m: e_max.unwrap_or(f64::NAN),
                 e_c_rms_m: e_rms.unwrap_or(f64::NAN),
                 u_rate_rms: (sum / n.max(1) as f64).sqrt(),

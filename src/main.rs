@@ -370,8 +370,8 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 return Ok(ExitCode::SUCCESS);
             }
             println!(
-                "{:<8} {:<6} {:>9} {:>9} {:>9} {:>9} {:>11}   paper (Table II, Sect. III.A)",
-                "feedback", "joint", "P Kp lim", "SFC Kp", "SFC Ka", "Ka ceil", "SFC Kp lim"
+                "{:<8} {:<6} {:>9} {:>9} {:>9} {:>9} {:>9} {:>11} {:>10}   paper (Table II, Sect. III.A)",
+                "feedback", "joint", "P Kp lim", "P Kp", "SFC Kp", "SFC Ka", "Ka ceil", "SFC Kp lim", "path scale"
             );
             for (fb, per) in &t {
                 for (j, g) in per {
@@ -382,14 +382,16 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                         _ => "P 5.75; SFC Kp 10, Ka 0.02",
                     };
                     println!(
-                        "{:<8} {:<6} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>11.3}   {paper}",
+                        "{:<8} {:<6} {:>9.3} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>11.3} {:>10.3}   {paper}",
                         fb,
                         j,
                         g.p_kp_limit,
+                        g.p_kp,
                         g.sfc_kp,
                         g.sfc_ka,
                         g.sfc_ka_ceiling,
-                        g.sfc_kp / 0.8
+                        g.sfc_kp_limit,
+                        g.sfc_path_scale
                     );
                 }
             }

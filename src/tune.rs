@@ -13,7 +13,9 @@
 //! largest stable gain. Then, at 80 % of it, raise Ka until oscillation begins again — the
 //! ceiling set by the noise and lag of the source's acceleration estimate — and keep half of it;
 //! with that Ka raise Kp to its new stability limit. Kv = 0 throughout. The preset `tuned` keeps
-//! 80 % of each Kp limit.
+//! 80 % of each Kp limit; last, the gains are run on the whole default path with both joints
+//! closed-loop (the hydraulic modes couple the joints) and scaled down by 0.85 until that run is
+//! stable.
 
 use std::collections::BTreeMap;
 
@@ -39,6 +41,16 @@ pub struct TunedJoint {
     pub sfc_kp: f64,
     pub sfc_ka: f64,
     pub sfc_ka_ceiling: f64,
+    /// The SFC Kp stability limit found in the step tests with the half-ceiling Ka.
+    #[serde(default)]
+    pub sfc_kp_limit: f64,
+    /// The factor the whole-path check scaled the SFC gains by (1 = unchanged).
+    #[serde(default = "one")]
+    pub sfc_path_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The preset `tuned`: by feedback source (`encoder`, `mems`), then joint.
@@ -196,10 +208,59 @@ pub fn tune(source: &SceneSource, sets: &[String]) -> Result<TunedGains> {
                     sfc_kp: 0.8 * sfc_lim,
                     sfc_ka: ka,
                     sfc_ka_ceiling: ka_ceiling,
+                    sfc_kp_limit: sfc_lim,
+                    sfc_path_scale: 1.0,
                 },
             );
         }
+        path_check(source, sets, name, &mut per)?;
         out.insert(name.to_string(), per);
     }
     Ok(out)
+}
+
+/// The whole default path with both joints closed-loop (the two hydraulic modes couple them):
+/// scales a controller's gains down by 0.85 until the path runs stably (at most 12 times).
+fn path_check(
+    source: &SceneSource,
+    sets: &[String],
+    feedback: &str,
+    per: &mut BTreeMap<String, TunedJoint>,
+) -> Result<()> {
+    for kind in ["p", "sfc"] {
+        for _ in 0..12 {
+            let table = |f: &dyn Fn(&TunedJoint) -> f64| {
+                let parts: Vec<String> =
+                    per.iter().map(|(j, g)| format!("{j} = {}", f(g))).collect();
+                format!("{{{}}}", parts.join(", "))
+            };
+            let (kp, ka) = if kind == "p" {
+                (table(&|g| g.p_kp), table(&|_| 0.0))
+            } else {
+                (table(&|g| g.sfc_kp), table(&|g| g.sfc_ka))
+            };
+            let mut path_sets = sets.to_vec();
+            path_sets.extend([
+                format!("control.kind=\"{kind}\""),
+                "control.gains=\"custom\"".to_string(),
+                format!("control.kp={kp}"),
+                format!("control.ka={ka}"),
+                format!("estimation.feedback=\"{feedback}\""),
+                format!("estimation.estimators=[\"{feedback}\"]"),
+            ]);
+            if crate::compare::path_run(source, &path_sets)?.2 {
+                break;
+            }
+            for g in per.values_mut() {
+                if kind == "p" {
+                    g.p_kp *= 0.85;
+                } else {
+                    g.sfc_kp *= 0.85;
+                    g.sfc_ka *= 0.85;
+                    g.sfc_path_scale *= 0.85;
+                }
+            }
+        }
+    }
+    Ok(())
 }
