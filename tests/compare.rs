@@ -1,0 +1,78 @@
+//! Rule (the paper's experiment, Sect. III.B): with the `tuned` gains, P and state feedback with
+//! encoder or MEMS feedback all run the default path stably; MEMS and encoder feedback give max
+//! e_c within 25 % of each other for each controller; MEMS state feedback commands the valve far
+//! more smoothly than encoder state feedback (the controller-output noise of Figs. 9–10); and the
+//! result is converged in time: halving the physics step changes max e_c by less than 2 %.
+
+mod common;
+
+use boomlab::compare::{compare, path_run};
+use boomlab::identify::JointFigures;
+use boomlab::scene::SceneSource;
+
+fn table_i() -> Vec<JointFigures> {
+    // Any Table I will do for the damping column, which is not asserted here.
+    vec![
+        JointFigures {
+            omega_n_rad_s: 18.0,
+            delta_n: 0.05,
+            k_qa_rad_s: 1.3,
+        },
+        JointFigures {
+            omega_n_rad_s: 18.0,
+            delta_n: 0.05,
+            k_qa_rad_s: 1.9,
+        },
+    ]
+}
+
+#[test]
+fn tuned_gains_track_the_path_stably_and_alike_from_both_sources() {
+    let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
+    let rows = compare(&src, "tuned", &table_i()).unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        assert!(
+            r.stable,
+            "{} with {} is not stable: {r:?}",
+            r.controller, r.feedback
+        );
+    }
+    let get = |c: &str, f: &str| {
+        rows.iter()
+            .find(|r| r.controller == c && r.feedback == f)
+            .unwrap()
+    };
+    for c in ["p", "sfc"] {
+        let (e, m) = (get(c, "encoder").e_c_max_m, get(c, "mems").e_c_max_m);
+        assert!((m - e).abs() / e < 0.25, "{c}: encoder {e} m vs MEMS {m} m");
+    }
+    let (ue, um) = (
+        get("sfc", "encoder").u_rate_rms,
+        get("sfc", "mems").u_rate_rms,
+    );
+    assert!(um < ue, "valve-command rate RMS: MEMS {um} vs encoder {ue}");
+}
+
+#[test]
+fn halving_the_time_step_changes_max_e_c_by_less_than_two_percent() {
+    let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
+    for kind in ["p", "sfc"] {
+        let k = format!("control.kind=\"{kind}\"");
+        let e = |hz: &str| {
+            let sets = vec![
+                k.clone(),
+                "control.gains=\"tuned\"".into(),
+                format!("rates.physics_hz={hz}"),
+            ];
+            let (rec, _, stable, _) = path_run(&src, &sets).unwrap();
+            assert!(stable);
+            rec.column("e_c").into_iter().fold(0.0, f64::max)
+        };
+        let (coarse, fine) = (e("500"), e("1000"));
+        assert!(
+            (coarse - fine).abs() / fine < 0.02,
+            "{kind}: {coarse} vs {fine} m"
+        );
+    }
+}
