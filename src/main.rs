@@ -22,7 +22,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene (default: the embedded scenes/hiab_valve_steps.toml) and write its outputs.
+    /// Run a scene (default: the embedded scenes/hiab_path_sfc_mems.toml) and write its outputs.
     Run {
         /// Scene file (TOML).
         scene: Option<PathBuf>,
@@ -41,7 +41,7 @@ enum Command {
     },
     /// Identify Table I (ω_n, δ_n, K_qa per joint) on the simulated machine.
     Identify {
-        /// Base scene: machine, hydraulics and pose [default: the embedded default scene].
+        /// Base scene: machine, hydraulics and pose [default: the built-in scenes/hiab_valve_steps.toml].
         scene: Option<PathBuf>,
         /// Print JSON: {"lift": {"omega_n_rad_s", "delta_n", "k_qa_rad_s"}, ...}.
         #[arg(long)]
@@ -187,9 +187,13 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                         .unwrap_or_else(|| "-".into())
                 );
             }
+            if let (Some(m), Some(r)) = (s.e_c_max_m, s.e_c_rms_m) {
+                println!("tracking error e_c: max {m:.4} m, RMS {r:.4} m");
+            }
             println!(
-                "wrote {}/telemetry.csv and summary.json",
-                outcome.out_dir.display()
+                "wrote {}/telemetry.csv{} and summary.json",
+                outcome.out_dir.display(),
+                if outcome.recording.sensors.is_some() { ", sensors.csv" } else { "" }
             );
             if let Some(e) = outcome.error {
                 eprintln!("error: {e}");
@@ -203,7 +207,10 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             input,
             sets,
         } => {
-            let src = source(&scene)?;
+            let src = match &scene {
+                Some(p) => SceneSource::from_file(p)?,
+                None => SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
+            };
             let opts = boomlab::identify::IdentifyOptions {
                 input,
                 sets,
@@ -350,10 +357,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
         } => {
             let src = match scene {
                 Some(p) => SceneSource::from_file(&p)?,
-                None => SceneSource::from_file(&PathBuf::from(concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/scenes/hiab_path_p_encoder.toml"
-                )))?,
+                None => SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in"),
             };
             let t = boomlab::tune::tune(&src, &sets)?;
             if let Some(path) = &write {
@@ -403,13 +407,11 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                     "compare: --gains must be tuned or paper, got `{gains}`"
                 )));
             }
-            let path_scene = PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/scenes/hiab_path_p_encoder.toml"
-            ));
-            let src = SceneSource::from_file(&path_scene)?;
-            let ids =
-                boomlab::identify::identify(&SceneSource::embedded_default(), &Default::default())?;
+            let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
+            let ids = boomlab::identify::identify(
+                &SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
+                &Default::default(),
+            )?;
             let table_i: Vec<_> = ["lift", "tilt"]
                 .iter()
                 .filter_map(|j| ids.get(*j).map(|i| i.figures.clone()))

@@ -64,6 +64,23 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         physics_steps: sim.physics_steps,
         e_c_max_m: Summary::e_c_from(&recording).0,
         e_c_rms_m: Summary::e_c_from(&recording).1,
+        segments: sim
+            .path
+            .as_ref()
+            .map(|p| {
+                let mut t0 = p.start_s;
+                let bounds: Vec<(f64, f64)> = p
+                    .durations
+                    .iter()
+                    .map(|d| {
+                        let b = (t0, t0 + d);
+                        t0 += d;
+                        b
+                    })
+                    .collect();
+                Summary::segments_from(&recording, &bounds)
+            })
+            .unwrap_or_default(),
         joints: Summary::joints_from(&recording, &joints),
     };
     recording.write_csv(&out_dir.join("telemetry.csv"))?;

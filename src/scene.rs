@@ -11,9 +11,30 @@ use crate::error::{Error, Result};
 use crate::hydraulics::{CylinderParams, FluidParams, SupplyParams};
 use crate::model::MachineModel;
 
-/// The scene `boomlab run` uses when given none.
-pub const DEFAULT_SCENE_NAME: &str = "hiab_valve_steps.toml";
-pub const DEFAULT_SCENE_TEXT: &str = include_str!("../scenes/hiab_valve_steps.toml");
+/// The scene `boomlab run` uses when given none: the paper's default path under state feedback
+/// with MEMS feedback and the tuned gains.
+pub const DEFAULT_SCENE_NAME: &str = "hiab_path_sfc_mems.toml";
+pub const DEFAULT_SCENE_TEXT: &str = include_str!("../scenes/hiab_path_sfc_mems.toml");
+
+/// Shipped scenes embedded in the binary, by file name.
+pub const BUILTIN_SCENES: &[(&str, &str)] = &[
+    (
+        "hiab_path_sfc_mems.toml",
+        include_str!("../scenes/hiab_path_sfc_mems.toml"),
+    ),
+    (
+        "hiab_path_p_encoder.toml",
+        include_str!("../scenes/hiab_path_p_encoder.toml"),
+    ),
+    (
+        "hiab_valve_steps.toml",
+        include_str!("../scenes/hiab_valve_steps.toml"),
+    ),
+    (
+        "hiab_passive_swing.toml",
+        include_str!("../scenes/hiab_passive_swing.toml"),
+    ),
+];
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -389,11 +410,19 @@ impl SceneSource {
     /// The embedded default scene; its machine resolves against this crate's `scenes/` folder
     /// and falls back to the embedded URDF where that folder is absent.
     pub fn embedded_default() -> Self {
-        SceneSource {
-            path: PathBuf::from(format!("<embedded>/{DEFAULT_SCENE_NAME}")),
-            text: DEFAULT_SCENE_TEXT.to_string(),
-            dir: PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes")),
-        }
+        Self::builtin(DEFAULT_SCENE_NAME).expect("the default scene is built in")
+    }
+
+    /// A shipped scene by file name, from the binary.
+    pub fn builtin(name: &str) -> Option<Self> {
+        BUILTIN_SCENES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, text)| SceneSource {
+                path: PathBuf::from(format!("<embedded>/{n}")),
+                text: text.to_string(),
+                dir: PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes")),
+            })
     }
 }
 

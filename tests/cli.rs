@@ -42,7 +42,18 @@ fn the_default_run_writes_every_documented_column_and_field() {
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(out.join("telemetry.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let mut want = vec!["t", "tip_x", "tip_y", "energy_j"];
+    let mut want = vec![
+        "t",
+        "tip_x",
+        "tip_y",
+        "energy_j",
+        "tip_x_ref",
+        "tip_y_ref",
+        "e_c",
+        "lift_q_ref",
+        "lift_q_fb",
+        "tilt_qdd_fb",
+    ];
     let per_joint = [
         "q",
         "qd",
@@ -63,8 +74,15 @@ fn the_default_run_writes_every_documented_column_and_field() {
     for w in want {
         assert!(header.contains(&w), "missing column {w}");
     }
-    // One row per control tick (8 s at 500 Hz).
-    assert_eq!(csv.lines().count(), 1 + 4000);
+    // One row per control tick (16 s at 500 Hz), and the sensors beside it.
+    assert_eq!(csv.lines().count(), 1 + 8000);
+    assert_eq!(
+        std::fs::read_to_string(out.join("sensors.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1 + 8000
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     for f in [
@@ -81,8 +99,21 @@ fn the_default_run_writes_every_documented_column_and_field() {
     }
     assert_eq!(summary["status"], "ok");
     assert!(summary["error"].is_null());
-    assert_eq!(summary["scene"], "hiab_valve_steps");
+    assert_eq!(summary["scene"], "hiab_path_sfc_mems");
     assert!(summary["joints"]["lift"]["pa_max_pa"].as_f64().unwrap() > 1e6);
+    // A path run: e_c overall and per segment (the max of the segments is the overall max).
+    let e_max = summary["e_c_max_m"].as_f64().unwrap();
+    let segs = summary["segments"].as_array().unwrap();
+    assert_eq!(segs.len(), 4);
+    let seg_max = segs
+        .iter()
+        .map(|s| s["e_c_max_m"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(
+        seg_max <= e_max + 1e-12 && seg_max > 0.9 * e_max,
+        "{seg_max} vs {e_max}"
+    );
+    assert!(summary["joints"]["tilt"]["q_err_rms_rad"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

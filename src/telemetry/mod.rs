@@ -127,6 +127,20 @@ pub struct JointSummary {
     pub pb_max_pa: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cyl_force_max_abs_n: Option<f64>,
+    /// Path runs: max and RMS of the joint error q_ref − q (rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q_err_max_rad: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q_err_rms_rad: Option<f64>,
+}
+
+/// e_c over one path segment.
+#[derive(Clone, Debug, Serialize)]
+pub struct SegmentSummary {
+    pub t_start_s: f64,
+    pub t_end_s: f64,
+    pub e_c_max_m: f64,
+    pub e_c_rms_m: f64,
 }
 
 /// `summary.json`.
@@ -146,10 +160,38 @@ pub struct Summary {
     pub e_c_max_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub e_c_rms_m: Option<f64>,
+    /// Path runs: e_c per segment.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<SegmentSummary>,
     pub joints: std::collections::BTreeMap<String, JointSummary>,
 }
 
 impl Summary {
+    /// e_c per segment, for segments [t0, t1) given as boundaries.
+    pub fn segments_from(rec: &Recording, bounds: &[(f64, f64)]) -> Vec<SegmentSummary> {
+        let (Some(ie), Some(it)) = (rec.index("e_c"), rec.index("t")) else {
+            return Vec::new();
+        };
+        bounds
+            .iter()
+            .map(|&(t0, t1)| {
+                let e: Vec<f64> = rec
+                    .rows
+                    .iter()
+                    .filter(|r| r[it] >= t0 && r[it] < t1)
+                    .map(|r| r[ie])
+                    .collect();
+                SegmentSummary {
+                    t_start_s: t0,
+                    t_end_s: t1,
+                    e_c_max_m: e.iter().copied().fold(0.0, f64::max),
+                    e_c_rms_m: (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64)
+                        .sqrt(),
+                }
+            })
+            .collect()
+    }
+
     /// (max, RMS) of the `e_c` column, if the run tracked a path.
     pub fn e_c_from(rec: &Recording) -> (Option<f64>, Option<f64>) {
         let Some(i) = rec.index("e_c") else {
@@ -189,6 +231,9 @@ impl Summary {
             let Some(q) = q.filter(|q| !q.is_empty()) else {
                 continue;
             };
+            let q_err: Option<Vec<f64>> = rec
+                .index(&format!("{j}_q_ref"))
+                .map(|i| rec.rows.iter().zip(&q).map(|(r, qv)| r[i] - qv).collect());
             out.insert(
                 j.clone(),
                 JointSummary {
@@ -201,6 +246,12 @@ impl Summary {
                     pa_max_pa: max(&format!("{j}_pa")),
                     pb_max_pa: max(&format!("{j}_pb")),
                     cyl_force_max_abs_n: max_abs(&format!("{j}_cyl_force")),
+                    q_err_max_rad: q_err
+                        .as_ref()
+                        .map(|e| e.iter().fold(0.0, |m, v| f64::max(m, v.abs()))),
+                    q_err_rms_rad: q_err
+                        .as_ref()
+                        .map(|e| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt()),
                 },
             );
         }
