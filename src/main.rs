@@ -193,7 +193,11 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             println!(
                 "wrote {}/telemetry.csv{} and summary.json",
                 outcome.out_dir.display(),
-                if outcome.recording.sensors.is_some() { ", sensors.csv" } else { "" }
+                if outcome.recording.sensors.is_some() {
+                    ", sensors.csv"
+                } else {
+                    ""
+                }
             );
             if let Some(e) = outcome.error {
                 eprintln!("error: {e}");
