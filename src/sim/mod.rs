@@ -97,7 +97,9 @@ pub struct Sim {
     pub q_ref: Vec<f64>,
     pub tip_ref: [f64; 2],
     pub e_c: f64,
+    /// Scratch: valve commands by actuator, and the controller's output by joint.
     cmd: Vec<f64>,
+    u_joint: Vec<f64>,
 }
 
 fn body_point(model: &MachineModel, frame: &str) -> Option<BodyPoint> {
@@ -238,6 +240,7 @@ impl Sim {
             tip_ref: [0.0; 2],
             e_c: 0.0,
             cmd: Vec::new(),
+            u_joint: vec![0.0; n],
         };
         sim.q_ref = sim.q.clone();
         if let Some(p) = &scene.path {
@@ -671,10 +674,9 @@ impl Sim {
         let engaged = self.t_s >= self.scene.estimation.bias_calibration_s;
         if let (Some(c), true) = (&mut self.controller, engaged) {
             let dt = 1.0 / self.scene.rates.control_hz;
-            let mut per_joint = vec![0.0; self.model.joints.len()];
-            c.update(&self.q_ref, &self.fb, dt, &mut per_joint);
+            c.update(&self.q_ref, &self.fb, dt, &mut self.u_joint);
             for (k, a) in self.actuators.iter().enumerate() {
-                cmd[k] = per_joint[a.joint];
+                cmd[k] = self.u_joint[a.joint];
             }
         }
         for (a, &ui) in self.actuators.iter_mut().zip(&cmd) {
