@@ -48,6 +48,7 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     let result = sim.run(&mut recording);
     let wall = start.elapsed().as_secs_f64();
     let sim_time = sim.t_s;
+    let e_c = Summary::e_c_from(&recording);
     let summary = Summary {
         scene: scene.name.clone(),
         seed: scene.seed,
@@ -62,8 +63,8 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         error: result.as_ref().err().map(|e| e.to_string()),
         control_ticks: recording.rows.len(),
         physics_steps: sim.physics_steps,
-        e_c_max_m: Summary::e_c_from(&recording).0,
-        e_c_rms_m: Summary::e_c_from(&recording).1,
+        e_c_max_m: e_c.0,
+        e_c_rms_m: e_c.1,
         segments: sim
             .path
             .as_ref()

@@ -340,6 +340,50 @@ impl BiasCal {
     }
 }
 
+/// Walks the links of the chain in order, turning each link's absolute inclination, rate and
+/// angular acceleration into the joint's (eqs. 2, 8, 11: differences with the preceding link),
+/// predicted over the sensor delay, and carrying the next joint origin's acceleration (eq. 4).
+struct LinkChain {
+    prev: (f64, f64, f64),
+    /// Acceleration of the current link's joint origin, in the link frame.
+    a_origin: Vector3<f64>,
+}
+
+impl LinkChain {
+    fn new() -> Self {
+        LinkChain {
+            prev: (0.0, 0.0, 0.0),
+            a_origin: Vector3::zeros(),
+        }
+    }
+
+    /// The joint estimate of link k from its (θ, ω, α); `phi_next` is the next joint's angle,
+    /// used to carry the origin acceleration into the next link's frame.
+    fn joint(
+        &mut self,
+        geo: &MemsGeometry,
+        k: usize,
+        link: (f64, f64, f64),
+        phi_next: f64,
+        lag_s: f64,
+    ) -> JointEstimate {
+        let (th, w, alpha) = link;
+        let est = predict(
+            JointEstimate {
+                q: th - self.prev.0,
+                qd: w - self.prev.1,
+                qdd: alpha - self.prev.2,
+            },
+            lag_s,
+        );
+        if k + 1 < geo.links.len() {
+            self.a_origin = geo.next_origin_accel(k + 1, &self.a_origin, w, alpha, phi_next);
+        }
+        self.prev = link;
+        est
+    }
+}
+
 /// Forward prediction of an estimate over a known sensor delay τ.
 fn predict(e: JointEstimate, tau: f64) -> JointEstimate {
     JointEstimate {
@@ -369,12 +413,11 @@ impl Estimator for MemsEstimator {
         let geo = &self.geo;
         self.cal.update(i.t, geo.links.iter().map(|l| m[l.p][3]));
         let a = self.tau_s / (self.tau_s + i.dt);
-        let (mut w_prev, mut alpha_prev, mut theta_prev) = (0.0, 0.0, 0.0);
-        let mut a_origin = Vector3::zeros();
+        let mut chain = LinkChain::new();
         for k in 0..geo.links.len() {
             let w = m[geo.links[k].p][3] - self.cal.bias(k);
             let alpha = geo.alpha(k, m, w);
-            let theta_acc = geo.inclination(k, m, w, alpha, &a_origin);
+            let theta_acc = geo.inclination(k, m, w, alpha, &chain.a_origin);
             self.theta[k] = if self.started {
                 // Complementary filter, unwrapped against the gyro prediction; a running mean
                 // while the machine stands still for the calibration.
@@ -389,21 +432,10 @@ impl Estimator for MemsEstimator {
             } else {
                 theta_acc
             };
-            out[k] = predict(
-                JointEstimate {
-                    q: self.theta[k] - theta_prev,
-                    qd: w - w_prev,
-                    qdd: alpha - alpha_prev,
-                },
-                self.lag_s,
-            );
-            if k + 1 < geo.links.len() {
-                // The next joint's angle from last tick's inclinations (at rest the origin's
-                // acceleration is zero, so the first tick needs none).
-                let phi_next = self.theta[k + 1] - self.theta[k];
-                a_origin = geo.next_origin_accel(k + 1, &a_origin, w, alpha, phi_next);
-            }
-            (w_prev, alpha_prev, theta_prev) = (w, alpha, self.theta[k]);
+            // The next joint's angle from last tick's inclinations (at rest the origin's
+            // acceleration is zero, so the first tick needs none).
+            let phi_next = self.theta.get(k + 1).map_or(0.0, |t| t - self.theta[k]);
+            out[k] = chain.joint(geo, k, (self.theta[k], w, alpha), phi_next, self.lag_s);
         }
         self.started = true;
     }
@@ -471,13 +503,12 @@ impl Estimator for MemsKfEstimator {
         let dt = i.dt;
         self.cal
             .update(i.t, self.geo.links.iter().map(|l| m[l.p][3]));
-        let (mut w_prev, mut alpha_prev, mut theta_prev) = (0.0, 0.0, 0.0);
-        let mut a_origin = Vector3::zeros();
+        let mut chain = LinkChain::new();
         for k in 0..self.geo.links.len() {
             let gyro = m[self.geo.links[k].p][3] - self.cal.bias(k);
             if !self.started {
                 let alpha0 = self.geo.alpha(k, m, gyro);
-                let th = self.geo.inclination(k, m, gyro, alpha0, &a_origin);
+                let th = self.geo.inclination(k, m, gyro, alpha0, &chain.a_origin);
                 self.x[k] = Vector3::new(th, gyro, 0.0);
             }
             // Predict with the measured angular acceleration as the input.
@@ -489,7 +520,7 @@ impl Estimator for MemsKfEstimator {
                 x0[2],
             );
             // Correct with the gyro (ω + b) and the inclination (θ).
-            let th_acc = self.geo.inclination(k, m, x[1], alpha, &a_origin);
+            let th_acc = self.geo.inclination(k, m, x[1], alpha, &chain.a_origin);
             if self.cal.active(i.t) {
                 // Standing still for the calibration: θ is the running mean of θ_acc.
                 x = Vector3::new(
@@ -503,25 +534,11 @@ impl Estimator for MemsKfEstimator {
             }
             self.x[k] = x;
             let (th, w) = (x[0], x[1]);
-            out[k] = predict(
-                JointEstimate {
-                    q: th - theta_prev,
-                    qd: w - w_prev,
-                    qdd: alpha - alpha_prev,
-                },
-                self.lag_s,
-            );
-            if k + 1 < self.geo.links.len() {
-                let phi_next = if self.started {
-                    self.x[k + 1][0] - th
-                } else {
-                    0.0
-                };
-                a_origin = self
-                    .geo
-                    .next_origin_accel(k + 1, &a_origin, w, alpha, phi_next);
-            }
-            (w_prev, alpha_prev, theta_prev) = (w, alpha, th);
+            let phi_next = match (self.started, self.x.get(k + 1)) {
+                (true, Some(next)) => next[0] - th,
+                _ => 0.0,
+            };
+            out[k] = chain.joint(&self.geo, k, (th, w, alpha), phi_next, self.lag_s);
         }
         self.started = true;
     }
