@@ -21,5 +21,6 @@ pub mod sensors;
 pub mod sim;
 pub mod telemetry;
 pub mod tune;
+pub mod viz;
 
 pub use error::{Error, Result};

@@ -35,9 +35,18 @@ enum Command {
         /// Override a scene field by its dotted path, e.g. hydraulics.supply_pressure_pa=15e6.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
-        /// Do not write a Rerun recording (accepted now; recordings arrive with the Rerun sink).
-        #[arg(long)]
+        /// Do not write the default Rerun recording DIR/recording.rrd.
+        #[arg(long, conflicts_with = "save")]
         no_record: bool,
+        /// Write the Rerun recording here instead of DIR/recording.rrd.
+        #[arg(long, value_name = "FILE.rrd")]
+        save: Option<PathBuf>,
+        /// Start a Rerun viewer (`rerun` on PATH) and stream the run to it live.
+        #[arg(long)]
+        spawn: bool,
+        /// Stream the run live to a running Rerun viewer [default URL: rerun+http://127.0.0.1:9876/proxy].
+        #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = boomlab::viz::DEFAULT_URL)]
+        connect: Option<String>,
     },
     /// Identify Table I (ω_n, δ_n, K_qa per joint) on the simulated machine.
     Identify {
@@ -66,6 +75,9 @@ enum Command {
         /// The plant alone: no sensors, only the `truth` estimator.
         #[arg(long)]
         plant: bool,
+        /// What the runs write to: nothing, the rows in memory, or also a Rerun file.
+        #[arg(long, value_enum, default_value = "null")]
+        sink: boomlab::bench::BenchSink,
         /// Overrides, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
@@ -149,7 +161,10 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             out,
             seed,
             sets,
-            no_record: _,
+            no_record,
+            save,
+            spawn,
+            connect,
         } => {
             let src = source(&scene)?;
             let outcome = run_scene(
@@ -158,8 +173,17 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                     out_dir: out,
                     seed,
                     sets,
+                    record: boomlab::viz::RecordOptions {
+                        save,
+                        spawn,
+                        connect,
+                    },
+                    no_record,
                 },
             )?;
+            for e in &outcome.sink_errors {
+                eprintln!("error: {e}");
+            }
             let s = &outcome.summary;
             println!(
                 "scene {}  seed {}  simulated {:.3} s in {:.3} s ({:.0}x real time, {} physics steps)",
@@ -199,9 +223,17 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                     ""
                 }
             );
+            if let Some(p) = &outcome.rrd {
+                println!("wrote {} (open it with: rerun {})", p.display(), p.display());
+            }
             if let Some(e) = outcome.error {
                 eprintln!("error: {e}");
                 return Ok(ExitCode::from(1));
+            }
+            if !outcome.sink_errors.is_empty() {
+                // A requested viewer or file could not be used: the run's other outputs are
+                // complete, but say so in the exit code.
+                return Ok(ExitCode::from(2));
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -278,6 +310,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             repeat,
             json,
             plant,
+            sink,
             mut sets,
         } => {
             let src = source(&scene)?;
@@ -291,13 +324,13 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                     .map(String::from),
                 );
             }
-            let r = boomlab::bench::bench(&src, &sets, repeat)?;
+            let r = boomlab::bench::bench(&src, &sets, repeat, sink)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&r).expect("json"));
             } else {
                 println!(
-                    "{}: {:.1} s simulated, {} physics steps; median of {} runs: {:.4} s wall, {:.0}x real time (best {:.0}x), {:.2} us per physics step",
-                    r.scene, r.sim_time_s, r.physics_steps, r.repeats, r.wall_time_s, r.realtime_factor, r.best_realtime_factor, r.us_per_physics_step
+                    "{} (sink {:?}): {:.1} s simulated, {} physics steps; median of {} runs: {:.4} s wall, {:.0}x real time (best {:.0}x), {:.2} us per physics step",
+                    r.scene, r.sink, r.sim_time_s, r.physics_steps, r.repeats, r.wall_time_s, r.realtime_factor, r.best_realtime_factor, r.us_per_physics_step
                 );
             }
             Ok(ExitCode::SUCCESS)

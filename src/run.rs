@@ -8,6 +8,8 @@ use crate::error::{Error, Result};
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
 use crate::telemetry::{Recording, Summary};
+use crate::viz::{self, RecordOptions, RerunSink, Scenery};
+
 
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
@@ -17,6 +19,10 @@ pub struct RunOptions {
     pub seed: Option<u64>,
     /// `KEY=VALUE` overrides.
     pub sets: Vec<String>,
+    /// Rerun sinks; without `save` the recording goes to `DIR/recording.rrd`.
+    pub record: RecordOptions,
+    /// No default `DIR/recording.rrd`.
+    pub no_record: bool,
 }
 
 /// What a run produced.
@@ -26,6 +32,10 @@ pub struct RunOutcome {
     pub recording: Recording,
     /// The error that stopped the simulation, if any (the outputs are written regardless).
     pub error: Option<Error>,
+    /// The `.rrd` file written, if any.
+    pub rrd: Option<PathBuf>,
+    /// Rerun sinks that were asked for but could not be used (the run went on without them).
+    pub sink_errors: Vec<String>,
 }
 
 /// Loads, runs and writes a scene. `Err` means bad input (nothing was simulated).
@@ -43,9 +53,30 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     let mut sim = Sim::new(&scene, model)?;
     std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
 
-    let mut recording = Recording::default();
+    let mut record = opts.record.clone();
+    if record.save.is_none() && !opts.no_record {
+        record.save = Some(viz::default_rrd_path(&out_dir));
+    }
+    let (stream, mut sink_errors) = viz::open_stream(&scene.name, &record);
+    let rrd = stream.as_ref().and(record.save.clone()).filter(|p| p.exists());
     let start = Instant::now();
-    let result = sim.run(&mut recording);
+    let live = record.spawn || record.connect.is_some();
+    let (result, recording, mut rerun) = match stream {
+        Some(stream) => {
+            let scenery = Scenery::of(&sim);
+            let mut sink = RerunSink::new(stream, scenery, scene.rates.control_hz, live);
+            let result = sim.run(&mut sink);
+            if let Err(e) = &result {
+                sink.note_error(sim.t_s, &e.to_string());
+            }
+            sink.flush();
+            (result, std::mem::take(&mut sink.recording), Some(sink))
+        }
+        None => {
+            let mut recording = Recording::default();
+            (sim.run(&mut recording), recording, None)
+        }
+    };
     let wall = start.elapsed().as_secs_f64();
     let sim_time = sim.t_s;
     let e_c = Summary::e_c_from(&recording);
@@ -89,10 +120,19 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         sensors.write_csv(&out_dir.join("sensors.csv"))?;
     }
     summary.write(&out_dir.join("summary.json"))?;
+    // The recording thread has been encoding while the CSV files were written. Finalise it,
+    // after an error too, so that it is valid up to there.
+    if let Some(sink) = rerun.as_mut() {
+        if let Err(e) = sink.finish() {
+            sink_errors.push(e.to_string());
+        }
+    }
     Ok(RunOutcome {
         out_dir,
         summary,
         recording,
         error: result.err(),
+        rrd,
+        sink_errors,
     })
 }

@@ -461,6 +461,16 @@ impl Sim {
         }
     }
 
+    /// The tip point (on the last body of the path's plane).
+    pub fn tip_point(&self) -> BodyPoint {
+        self.tip
+    }
+
+    /// Boom-plane origin, horizontal and vertical unit vectors (world).
+    pub fn boom_plane(&self) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        self.plane
+    }
+
     /// The tip in the boom plane: (horizontal reach, height) from the plane joint (m).
     pub fn tip_xy(&self) -> (f64, f64) {
         let (p, _) = self.physics.point_state(self.tip.body, &self.tip.p_b);

@@ -1,0 +1,197 @@
+//! Rule: a run's Rerun recording holds every entity the viewer needs, with one temporal row per
+//! control tick for every per-tick signal, the static geometry once, and nothing re-sent; a run
+//! that stops on an error still leaves a complete, decodable `.rrd`; sinks that cannot be used
+//! are reported by name while the CSV and JSON outputs are still written.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::process::Command;
+
+use boomlab::sim::Sim;
+use boomlab::viz::{RerunSink, Scenery};
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+
+/// Rows per entity in the recording store: (static rows, temporal rows).
+type Counts = BTreeMap<String, (usize, usize)>;
+
+fn count(msgs: impl IntoIterator<Item = LogMsg>) -> (Counts, usize) {
+    let mut out = Counts::new();
+    let mut blueprint_chunks = 0;
+    for m in msgs {
+        if let LogMsg::ArrowMsg(store, arrow) = m {
+            let chunk = Chunk::from_arrow_msg(&arrow).expect("chunk decodes");
+            if store.kind() != rerun::StoreKind::Recording {
+                blueprint_chunks += 1;
+                continue;
+            }
+            let e = out
+                .entry(chunk.entity_path().to_string().trim_start_matches('/').to_string())
+                .or_default();
+            if chunk.is_static() {
+                e.0 += chunk.num_rows();
+            } else {
+                e.1 += chunk.num_rows();
+            }
+        }
+    }
+    (out, blueprint_chunks)
+}
+
+fn record_in_memory(scene: &str, sets: &[&str]) -> (Counts, usize, usize) {
+    let (scene, model) = common::load(scene, sets);
+    let mut sim = Sim::new(&scene, model).expect("sim builds");
+    let (rec, storage) = rerun::RecordingStreamBuilder::new("boomlab-test")
+        .memory()
+        .expect("memory stream");
+    let mut sink = RerunSink::new(rec, Scenery::of(&sim), scene.rates.control_hz, true);
+    sim.run(&mut sink).expect("run");
+    sink.finish().expect("finish");
+    let ticks = sink.recording.rows.len();
+    drop(sink);
+    let (counts, bp) = count(storage.take());
+    (counts, bp, ticks)
+}
+
+#[test]
+fn default_scene_recording_has_every_entity_once_per_tick() {
+    let (c, blueprint_chunks, ticks) =
+        record_in_memory("hiab_path_sfc_mems.toml", &["duration_s=1.3"]);
+    assert_eq!(ticks, 650, "1.3 s at 500 Hz");
+    let temporal = |e: &str| c.get(e).map(|v| v.1).unwrap_or(0);
+    let stat = |e: &str| c.get(e).map(|v| v.0).unwrap_or(0);
+    // One row per control tick for each moving part and each signal.
+    for e in [
+        "world/machine/link1",
+        "world/machine/link2",
+        "world/cylinders/lift",
+        "world/cylinders/lift/rod",
+        "world/cylinders/tilt",
+        "world/cylinders/tilt/rod",
+        "world/path/tip",
+        "plots/angle/lift/true",
+        "plots/angle/lift/ref",
+        "plots/angle/lift/fed_back",
+        "plots/angle/tilt/est_mems",
+        "plots/rate/lift/true",
+        "plots/accel/tilt/est_encoder",
+        "plots/valve/lift/command",
+        "plots/valve/tilt/spool",
+        "plots/pressure/lift/chamber_a",
+        "plots/force/tilt/cylinder",
+        "plots/e_c/e_c",
+        "sensors/link1_p/ax/measured",
+        "sensors/link2_p1/az/true",
+        "sensors/lift/enc/measured",
+    ] {
+        assert_eq!(temporal(e), ticks, "{e}: {c:?}");
+    }
+    // The static geometry: URDF visuals, barrels, sensors with their axes, the desired path.
+    assert!(stat("world/machine/link1/visual_0") >= 1);
+    assert!(stat("world/cylinders/lift/barrel") >= 1);
+    assert!(stat("world/machine/link1/sensors/link1_p") >= 1);
+    assert!(stat("world/path/desired") >= 1);
+    // Static content is sent once, not per tick.
+    assert!(
+        c.values().all(|v| v.0 <= 4),
+        "static rows re-sent: {:?}",
+        c.iter().filter(|(_, v)| v.0 > 4).collect::<Vec<_>>()
+    );
+    // The traced tip path goes out in pieces, one per 0.25 s chunk, each sent once.
+    let pieces: Vec<_> = c
+        .iter()
+        .filter(|(k, _)| k.starts_with("world/path/traced/"))
+        .collect();
+    assert_eq!(pieces.len(), 6, "{pieces:?}");
+    assert!(pieces.iter().all(|(_, v)| v.1 == 1));
+    // A blueprint was sent.
+    assert!(blueprint_chunks > 0);
+}
+
+fn decode_file(path: &std::path::Path) -> Counts {
+    let f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let msgs: Vec<LogMsg> = DecoderApp::decode_eager(std::io::BufReader::new(f))
+        .expect("an rrd file")
+        .map(|m| m.expect("every message decodes"))
+        .collect();
+    count(msgs).0
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("boomlab-rerun-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn run_saves_a_recording_beside_the_csv_and_it_decodes() {
+    let out = tmp("default");
+    let o = Command::new(common::boomlab_bin())
+        .args(["run", "--out", out.to_str().unwrap(), "--set", "duration_s=0.6"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = decode_file(&out.join("recording.rrd"));
+    assert_eq!(c["plots/angle/lift/true"].1, 300);
+    assert!(out.join("telemetry.csv").exists());
+}
+
+#[test]
+fn a_run_that_blows_up_still_leaves_a_valid_recording_up_to_the_error() {
+    // A passive boom under 300 g swings beyond the physical bound on joint rates.
+    let out = tmp("blowup");
+    let o = Command::new(common::boomlab_bin())
+        .args([
+            "run",
+            "scenes/hiab_passive_swing.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "physics.gravity_m_s2=3000",
+        ])
+        .current_dir(common::repo())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "error");
+    let ticks = summary["control_ticks"].as_u64().unwrap() as usize;
+    assert!(ticks > 0);
+    let c = decode_file(&out.join("recording.rrd"));
+    assert_eq!(c["plots/angle/lift/true"].1, ticks);
+    assert_eq!(c["events"].1, 1, "the error is in the recording");
+}
+
+#[test]
+fn unusable_sinks_are_named_and_the_csv_is_still_written() {
+    for (name, args, needle) in [
+        ("spawn", vec!["--spawn"], "--spawn"),
+        (
+            "connect",
+            vec!["--connect", "rerun+http://127.0.0.1:9/proxy"],
+            "--connect rerun+http://127.0.0.1:9/proxy",
+        ),
+        (
+            "save",
+            vec!["--save", "/proc/boomlab/recording.rrd"],
+            "/proc/boomlab/recording.rrd",
+        ),
+    ] {
+        let out = tmp(name);
+        let o = Command::new(common::boomlab_bin())
+            .args(["run", "--out", out.to_str().unwrap(), "--set", "duration_s=0.2"])
+            .args(args)
+            // No viewer on PATH.
+            .env("PATH", "/nonexistent")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
+        assert!(out.join("telemetry.csv").exists(), "{name}");
+        assert!(out.join("summary.json").exists(), "{name}");
+    }
+}
