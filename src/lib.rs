@@ -13,6 +13,7 @@ pub mod error;
 pub mod estimation;
 pub mod hydraulics;
 pub mod identify;
+pub mod linear;
 pub mod model;
 pub mod physics;
 pub mod run;

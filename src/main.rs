@@ -117,6 +117,31 @@ enum Command {
         #[arg(long)]
         write: Option<PathBuf>,
     },
+    /// Rybarczyk's calibration of the set-point compensation on the simulated linear drive:
+    /// repeated moves, tables of h_a and h_b, fits of c_a and c_u.
+    CalibrateCompensation {
+        /// Base scene [default: the built-in scenes/linear_drive.toml].
+        scene: Option<PathBuf>,
+        /// Supply pressures (MPa).
+        #[arg(long, value_delimiter = ',', default_values_t = [5.0, 7.0, 9.0, 11.0])]
+        pressures_mpa: Vec<f64>,
+        /// Set points (mm).
+        #[arg(long, value_delimiter = ',', default_values_t = [80.0, 95.0, 110.0])]
+        set_points_mm: Vec<f64>,
+        /// Moves per pressure and set point (seeds 1..N).
+        #[arg(long, default_value_t = 10)]
+        repeats: usize,
+        /// Write the twelve scenes linear_comp_u{80,110}_p{5,9,11}_{on,off}.toml, with the
+        /// fitted coefficients, into this folder.
+        #[arg(long, value_name = "DIR")]
+        write_scenes: Option<PathBuf>,
+        /// Print JSON (moves, statistics, coefficients).
+        #[arg(long)]
+        json: bool,
+        /// Overrides of the base scene, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// The paper's experiment: the default path with P and SFC, encoder and MEMS feedback.
     Compare {
         /// Gain preset: tuned or paper.
@@ -386,6 +411,62 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Command::CalibrateCompensation {
+            scene,
+            pressures_mpa,
+            set_points_mm,
+            repeats,
+            write_scenes,
+            json,
+            sets,
+        } => {
+            let src = match &scene {
+                Some(p) => SceneSource::from_file(p)?,
+                None => SceneSource::builtin("linear_drive.toml").expect("built in"),
+            };
+            let opts = boomlab::linear::calibrate::CalibrationOptions {
+                pressures_pa: pressures_mpa.iter().map(|p| p * 1e6).collect(),
+                set_points_m: set_points_mm.iter().map(|u| u * 1e-3).collect(),
+                repeats,
+                sets,
+            };
+            let cal = boomlab::linear::calibrate::calibrate(&src, &opts)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&cal).expect("json"));
+            } else {
+                print_calibration(&cal);
+            }
+            if let Some(dir) = write_scenes {
+                std::fs::create_dir_all(&dir).map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
+                for u in [0.080, 0.110] {
+                    for p in [5e6, 9e6, 11e6] {
+                        for on in [false, true] {
+                            let (name, body) = boomlab::linear::calibrate::case_scene(
+                                &src.text,
+                                p,
+                                u,
+                                on,
+                                &cal.coefficients,
+                            )
+                            .map_err(Error::Input)?;
+                            let path = dir.join(format!("{name}.toml"));
+                            let text = format!(
+                                "# Written by `boomlab calibrate-compensation --write-scenes` from the linear-drive\n# base scene (scenes/linear_drive.toml, documented there): u = {:.0} mm, p0 = {:.0} MPa,\n# set-point compensation {} (Rybarczyk eq. 2), c_a and c_u fitted on the simulated stand.\n{body}",
+                                u * 1e3,
+                                p / 1e6,
+                                if on { "on" } else { "off" }
+                            );
+                            std::fs::write(&path, text)
+                                .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+                            if !json {
+                                println!("wrote {}", path.display());
+                            }
+                        }
+                    }
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Tune {
             scene,
             json,
@@ -537,4 +618,57 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+fn print_calibration(cal: &boomlab::linear::calibrate::Calibration) {
+    for (title, table) in [("h_a (m/s)", &cal.h_a), ("h_b (m/s)", &cal.h_b)] {
+        println!("{title}: Rybarczyk Tables 1-2 on the simulated stand");
+        println!(
+            "{:>8} {:>8} {:>4} {:>11} {:>14} {:>11} {:>11}",
+            "p0 MPa", "u mm", "n", "mean", "mean dev.", "s_x", "u(x)"
+        );
+        for st in table {
+            println!(
+                "{:>8.1} {:>8.1} {:>4} {:>11.5} {:>14.2e} {:>11.2e} {:>11.2e}",
+                st.supply_pa / 1e6,
+                st.set_point_m * 1e3,
+                st.n,
+                st.mean,
+                st.mean_deviation,
+                st.std,
+                st.type_a
+            );
+        }
+    }
+    println!("final errors without compensation (mean over the repeats, mm):");
+    let mut keys: Vec<(u64, u64)> = cal
+        .moves
+        .iter()
+        .map(|m| ((m.supply_pa) as u64, (m.set_point_m * 1e6) as u64))
+        .collect();
+    keys.dedup();
+    for (p, u) in keys {
+        let e: Vec<f64> = cal
+            .moves
+            .iter()
+            .filter(|m| m.supply_pa as u64 == p && (m.set_point_m * 1e6) as u64 == u)
+            .map(|m| m.final_error_m)
+            .collect();
+        println!(
+            "  p0 {:>4.1} MPa  u {:>5.1} mm: {:+.2}",
+            p as f64 / 1e6,
+            u as f64 / 1e3,
+            e.iter().sum::<f64>() / e.len() as f64 * 1e3
+        );
+    }
+    let c = &cal.coefficients;
+    println!(
+        "c_a(h_b) = {:.6e} + {:.6e} h_b + {:.6e} h_b^2 + {:.6e} h_b^3   (h_b in m/s)",
+        c.c_a[0], c.c_a[1], c.c_a[2], c.c_a[3]
+    );
+    println!("c_u(u) = {:.6} + {:.6} u   (u in m)", c.c_u[0], c.c_u[1]);
+    println!(
+        "largest set-point error of the fit over the moves: {:.2} mm",
+        cal.max_fit_error_m * 1e3
+    );
 }

@@ -34,6 +34,10 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         "hiab_passive_swing.toml",
         include_str!("../scenes/hiab_passive_swing.toml"),
     ),
+    (
+        "linear_drive.toml",
+        include_str!("../scenes/linear_drive.toml"),
+    ),
 ];
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -80,6 +84,9 @@ pub struct Scene {
     /// Closed-loop control of every actuated joint (excludes `inputs`).
     #[serde(default)]
     pub control: Option<crate::control::ControlScene>,
+    /// Rybarczyk's linear-drive experiment: a model-based controller on one prismatic joint.
+    #[serde(default)]
+    pub drive: Option<crate::linear::DriveScene>,
     #[serde(default)]
     pub output: Output,
 }
@@ -780,6 +787,22 @@ impl Scene {
                 );
             }
             c.validate(model)?;
+        }
+        if let Some(d) = &self.drive {
+            if self.control.is_some() || !self.inputs.is_empty() {
+                return Err("field `drive`: the drive's controller takes no `control` or `inputs`".into());
+            }
+            let j = model.joint_index(&d.joint).ok_or_else(|| {
+                format!("field `drive.joint`: the machine has no joint `{}`", d.joint)
+            })?;
+            let stroke = model.joints[j].limits.map_or(f64::INFINITY, |l| l.1 - l.0);
+            d.validate(stroke, self.hydraulics.supply_pressure_pa)?;
+            if !self.sensors.chips(model).iter().any(|c| c.name == d.accel_chip) {
+                return Err(format!(
+                    "field `drive.accel_chip`: no MEMS chip `{}` in sensors.mems",
+                    d.accel_chip
+                ));
+            }
         }
         if let Some(p) = &self.path {
             let boom = crate::control::kinematics::Boom2::from_model(model, &self.output.tip_frame)

@@ -469,6 +469,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "linear_cylinder.urdf",
         include_str!("../../urdf/linear_cylinder.urdf"),
     ),
+    (
+        "linear_drive.urdf",
+        include_str!("../../urdf/linear_drive.urdf"),
+    ),
 ];
 
 /// Loads a URDF by path; a path that does not exist but names a shipped URDF file loads the

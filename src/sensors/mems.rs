@@ -166,6 +166,46 @@ impl MemsErrors {
     }
 }
 
+impl MemsErrors {
+    /// BNO055-like chip (Rybarczyk's linear drive, REFERENCE §2 and §4): its BMA280
+    /// accelerometer at ±4 g (14 bit: 2048 LSB/g) with the 62.5 Hz low-pass (one of the
+    /// selectable bandwidths), its BMG160 gyro.
+    pub fn bno055() -> Self {
+        let dps = std::f64::consts::PI / 180.0;
+        MemsErrors {
+            accel: AxisErrors {
+                // The installation calibration the drive needs anyway (Rybarczyk Sect. 7)
+                // absorbs the sensitivity error; what remains is plausible, not a sheet figure.
+                scale_factor_sigma: 0.002,
+                misalignment_sigma_rad: 2e-3,
+                // Zero-g offset ±50 mg (BMA280 sheet) read as ±2σ; the drive's controller
+                // removes it at standstill before each move.
+                turn_on_bias_sigma: 25e-3 * G0,
+                bias_instability: 0.5e-3 * G0, // plausible for the class
+                bias_correlation_s: 100.0,
+                noise_density: 120e-6 * G0, // 120 µg/√Hz (BMA280 sheet)
+                bandwidth_hz: 62.5,
+                lsb: G0 / 2048.0,
+                range: 4.0 * G0,
+            },
+            gyro: AxisErrors {
+                scale_factor_sigma: 0.01,
+                misalignment_sigma_rad: 2e-3,
+                turn_on_bias_sigma: 0.5 * dps, // zero-rate offset ±1 °/s as ±2σ (BMG160)
+                bias_instability: 10.0 * dps / 3600.0,
+                bias_correlation_s: 100.0,
+                noise_density: 0.014 * dps, // 0.014 °/s/√Hz (BMG160)
+                bandwidth_hz: 47.0,
+                lsb: dps / 16.4, // ±2000 °/s range, 16.4 LSB/(°/s)
+                range: 2000.0 * dps,
+            },
+            // Read over I2C by the microcontroller, sent on as an analog voltage to the PLC's
+            // ADC: one 1 ms sample.
+            latency_s: 0.001,
+        }
+    }
+}
+
 /// FNV-1a of a name: a stable stream id for a sensor's random numbers.
 pub fn stream_id(name: &str) -> u64 {
     name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {

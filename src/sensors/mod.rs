@@ -50,6 +50,7 @@ pub enum Preset {
     #[default]
     Scc1300,
     Ideal,
+    Bno055,
 }
 
 /// One MEMS chip in a scene.
@@ -147,6 +148,7 @@ impl SensorsScene {
         let base = match self.preset {
             Preset::Scc1300 => MemsErrors::scc1300(),
             Preset::Ideal => MemsErrors::ideal(),
+            Preset::Bno055 => MemsErrors::bno055(),
         };
         MemsErrors {
             accel: self.accel.apply(&base.accel),

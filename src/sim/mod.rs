@@ -94,6 +94,8 @@ pub struct Sim {
     /// The path being tracked, its joint and tip references and the tracking error e_c (m).
     pub path: Option<PathRef>,
     pub controller: Option<Controller>,
+    /// Rybarczyk's controller of the linear drive, and the index of its accelerometer chip.
+    pub drive: Option<(crate::linear::Rybarczyk, usize)>,
     pub q_ref: Vec<f64>,
     pub tip_ref: [f64; 2],
     pub e_c: f64,
@@ -236,6 +238,7 @@ impl Sim {
             sensor_row: Vec::new(),
             path: None,
             controller: None,
+            drive: None,
             q_ref: Vec::new(),
             tip_ref: [0.0; 2],
             e_c: 0.0,
@@ -294,6 +297,27 @@ impl Sim {
         sim.estimates = vec![vec![JointEstimate::default(); n]; sim.estimators.len()];
         if let Some(c) = &scene.control {
             sim.controller = Some(Controller::new(c, &sim.model, scene.estimation.feedback));
+        }
+        if let Some(d) = &scene.drive {
+            let j = sim.model.joint_index(&d.joint).expect("validated");
+            let act = sim
+                .actuators
+                .iter()
+                .find(|a| a.joint == j)
+                .ok_or_else(|| input_err(format!("field `drive.joint`: `{}` has no cylinder", d.joint)))?;
+            // The model's valve: the flow the real valve gives the unloaded cylinder at the
+            // nominal supply, where p_A A = p_B a A and Q_B = a Q_A give
+            // p_S − p_A = p_S / (1 + a³).
+            let a = act.act.area_b_m2 / act.act.area_a_m2;
+            let k = d.model.flow_gain_m3_s.unwrap_or_else(|| {
+                act.act.k_v * (d.model.nominal_supply_pa / (1.0 + a.powi(3))).sqrt()
+            });
+            let chip = sim
+                .sensors
+                .as_ref()
+                .and_then(|s| s.chips.iter().position(|c| c.spec.name == d.accel_chip))
+                .expect("validated chip");
+            sim.drive = Some((crate::linear::Rybarczyk::new(d.clone(), k, sim.q[j]), chip));
         }
         sim.update_reference();
         sim.columns = sim.make_columns();
@@ -428,6 +452,9 @@ impl Sim {
                 }
             }
         }
+        if self.drive.is_some() {
+            c.extend(crate::linear::COLUMNS.map(String::from));
+        }
         c
     }
 
@@ -514,6 +541,9 @@ impl Sim {
             for e in est {
                 row.extend([e.q, e.qd, e.qdd]);
             }
+        }
+        if let Some((d, _)) = &self.drive {
+            d.fill_row(&mut row);
         }
         self.row = row;
     }
@@ -687,6 +717,19 @@ impl Sim {
             c.update(&self.q_ref, &self.fb, dt, &mut self.u_joint);
             for (k, a) in self.actuators.iter().enumerate() {
                 cmd[k] = self.u_joint[a.joint];
+            }
+        }
+        if let Some((d, chip)) = &mut self.drive {
+            let dt = 1.0 / self.scene.rates.control_hz;
+            let j = self.model.joint_index(&d.scene.joint).expect("validated");
+            let accel = self.sensors.as_ref().map_or(0.0, |s| s.measured[*chip][0]);
+            let res = d.scene.reference_resolution_m;
+            let reference = (self.q[j] / res).round() * res;
+            let u = d.update(self.t_s, accel, reference, dt);
+            for (k, a) in self.actuators.iter().enumerate() {
+                if a.joint == j {
+                    cmd[k] = u;
+                }
             }
         }
         for (a, &ui) in self.actuators.iter_mut().zip(&cmd) {

@@ -164,6 +164,19 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub segments: Vec<SegmentSummary>,
     pub joints: std::collections::BTreeMap<String, JointSummary>,
+    /// Linear-drive runs: the reference sensor's final position against the set point (m,
+    /// signed), whether the set-point compensation was on, and the integrals of eq. (1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub final_error_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compensation: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub h_a_m_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub h_b_m_s: Option<f64>,
+    /// The model's final set point x of eq. (2) (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub corrected_set_point_m: Option<f64>,
 }
 
 impl Summary {

@@ -1,0 +1,294 @@
+//! `boomlab calibrate-compensation`: Rybarczyk's procedure (Sects. 2, 6) on the simulated stand.
+//! Repeated moves without compensation at several supply pressures and set points give h_a and
+//! h_b (Tables 1–2: mean, mean deviation, standard deviation, type-A uncertainty) and the
+//! multiplier k = u / y_final that would have put the rod at u; c_a (cubic in h_b) and c_u
+//! (linear in u) are fitted so that c_a(h_b) c_u(u) ≈ k.
+
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+use super::Compensation;
+use crate::error::{Error, Result};
+use crate::scene::{self, SceneSource};
+use crate::sim::Sim;
+use crate::telemetry::NullSink;
+
+#[derive(Clone, Debug)]
+pub struct CalibrationOptions {
+    pub pressures_pa: Vec<f64>,
+    pub set_points_m: Vec<f64>,
+    /// Moves per (pressure, set point), each with its own seed (sensor noise).
+    pub repeats: usize,
+    pub sets: Vec<String>,
+}
+
+impl Default for CalibrationOptions {
+    fn default() -> Self {
+        CalibrationOptions {
+            pressures_pa: vec![5e6, 7e6, 9e6, 11e6],
+            set_points_m: vec![0.080, 0.095, 0.110],
+            // n = 10 per pressure, as the paper's s_x / u(x) = √10 implies.
+            repeats: 10,
+            sets: Vec::new(),
+        }
+    }
+}
+
+/// One move.
+#[derive(Clone, Debug, Serialize)]
+pub struct Move {
+    pub supply_pa: f64,
+    pub set_point_m: f64,
+    pub seed: u64,
+    pub h_a_m_s: f64,
+    pub h_b_m_s: f64,
+    /// Final position from the reference sensor (m).
+    pub final_m: f64,
+    /// Final error, reference sensor against the set point (m, signed).
+    pub final_error_m: f64,
+}
+
+/// Tables 1–2 statistics of one integral at one pressure and set point.
+#[derive(Clone, Debug, Serialize)]
+pub struct Stats {
+    pub supply_pa: f64,
+    pub set_point_m: f64,
+    pub n: usize,
+    pub mean: f64,
+    /// Mean absolute deviation from the mean (the paper's σ).
+    pub mean_deviation: f64,
+    /// Sample standard deviation s_x.
+    pub std: f64,
+    /// Type-A standard uncertainty of the mean, s_x / √n.
+    pub type_a: f64,
+}
+
+impl Stats {
+    fn of(supply_pa: f64, set_point_m: f64, v: &[f64]) -> Stats {
+        let n = v.len();
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let mean_deviation = v.iter().map(|x| (x - mean).abs()).sum::<f64>() / n as f64;
+        let std = if n > 1 {
+            (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        Stats {
+            supply_pa,
+            set_point_m,
+            n,
+            mean,
+            mean_deviation,
+            std,
+            type_a: std / (n as f64).sqrt(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Calibration {
+    pub moves: Vec<Move>,
+    pub h_a: Vec<Stats>,
+    pub h_b: Vec<Stats>,
+    pub coefficients: Compensation,
+    /// Largest |c_a(h_b) c_u(u) u − u · u / y_final| over the moves (m): how far the fitted
+    /// set point is from the one each move needed.
+    pub max_fit_error_m: f64,
+}
+
+/// Runs one move of the base scene with overrides; returns the finished simulation.
+pub fn run_move(source: &SceneSource, sets: &[String]) -> Result<Sim> {
+    let (scene, model) = scene::load(source, sets)?;
+    if scene.drive.is_none() {
+        return Err(Error::Input(format!(
+            "{}: not a linear-drive scene (no [drive] table)",
+            source.path.display()
+        )));
+    }
+    let mut sim = Sim::new(&scene, model)?;
+    sim.run(&mut NullSink)?;
+    Ok(sim)
+}
+
+/// What a finished drive run measured: (h_a, h_b, final reference position, set point).
+pub fn outcome(sim: &Sim) -> Option<(f64, f64, f64, f64)> {
+    sim.drive
+        .as_ref()
+        .map(|(d, _)| (d.h_a, d.h_b, d.ref_position_m, d.scene.set_point_m))
+}
+
+/// Least squares `a x ≈ b` by SVD.
+fn lstsq(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
+    a.clone().svd(true, true).solve(b, 1e-12).ok()
+}
+
+/// Fits c_a (cubic) and c_u (linear, 1 at the mean set point) to k = c_a(h_b) c_u(u) by
+/// alternating least squares.
+pub fn fit(h_b: &[f64], u: &[f64], k: &[f64]) -> Option<Compensation> {
+    let n = h_b.len();
+    let u_ref = u.iter().sum::<f64>() / n as f64;
+    let mut c = Compensation {
+        c_a: vec![1.0, 0.0, 0.0, 0.0],
+        c_u: [1.0, 0.0],
+    };
+    let va = DMatrix::from_fn(n, 4, |i, j| h_b[i].powi(j as i32));
+    let vu = DMatrix::from_fn(n, 2, |i, j| u[i].powi(j as i32));
+    for _ in 0..100 {
+        let ta = DVector::from_iterator(n, (0..n).map(|i| k[i] / c.c_u(u[i])));
+        c.c_a = lstsq(&va, &ta)?.iter().copied().collect();
+        let tu = DVector::from_iterator(n, (0..n).map(|i| k[i] / c.c_a(h_b[i])));
+        let cu = lstsq(&vu, &tu)?;
+        c.c_u = [cu[0], cu[1]];
+        let norm = c.c_u(u_ref);
+        c.c_u = [c.c_u[0] / norm, c.c_u[1] / norm];
+        c.c_a.iter_mut().for_each(|v| *v *= norm);
+    }
+    c.c_a.iter().chain(&c.c_u).all(|v| v.is_finite()).then_some(c)
+}
+
+/// The whole procedure.
+pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Calibration> {
+    if opts.repeats == 0 || opts.pressures_pa.is_empty() || opts.set_points_m.is_empty() {
+        return Err(Error::Input(
+            "calibrate-compensation: needs at least one pressure, set point and repeat".into(),
+        ));
+    }
+    let mut moves = Vec::new();
+    let (mut h_a, mut h_b) = (Vec::new(), Vec::new());
+    for &p in &opts.pressures_pa {
+        for &u in &opts.set_points_m {
+            let (mut va, mut vb) = (Vec::new(), Vec::new());
+            for r in 0..opts.repeats {
+                let seed = 1 + r as u64;
+                let mut sets = opts.sets.clone();
+                sets.extend([
+                    format!("seed={seed}"),
+                    format!("hydraulics.supply_pressure_pa={p:e}"),
+                    format!("drive.set_point_m={u}"),
+                    "drive.compensation=false".into(),
+                ]);
+                let sim = run_move(source, &sets)?;
+                let (ha, hb, y, _) = outcome(&sim).expect("a drive scene");
+                va.push(ha);
+                vb.push(hb);
+                moves.push(Move {
+                    supply_pa: p,
+                    set_point_m: u,
+                    seed,
+                    h_a_m_s: ha,
+                    h_b_m_s: hb,
+                    final_m: y,
+                    final_error_m: y - u,
+                });
+            }
+            h_a.push(Stats::of(p, u, &va));
+            h_b.push(Stats::of(p, u, &vb));
+        }
+    }
+    if moves.iter().any(|m| m.final_m <= 0.0) {
+        return Err(Error::Input(
+            "calibrate-compensation: a move did not leave the retracted end".into(),
+        ));
+    }
+    let hb: Vec<f64> = moves.iter().map(|m| m.h_b_m_s).collect();
+    let us: Vec<f64> = moves.iter().map(|m| m.set_point_m).collect();
+    let k: Vec<f64> = moves.iter().map(|m| m.set_point_m / m.final_m).collect();
+    let coefficients = fit(&hb, &us, &k).ok_or_else(|| {
+        Error::Input("calibrate-compensation: the moves cannot identify c_a and c_u (all h_b equal?)".into())
+    })?;
+    let max_fit_error_m = moves
+        .iter()
+        .zip(&k)
+        .map(|(m, k)| {
+            let x = coefficients.c_a(m.h_b_m_s) * coefficients.c_u(m.set_point_m);
+            ((x - k) * m.set_point_m).abs()
+        })
+        .fold(0.0, f64::max);
+    Ok(Calibration {
+        moves,
+        h_a,
+        h_b,
+        coefficients,
+        max_fit_error_m,
+    })
+}
+
+/// The scene text of one compensation case: the base scene's TOML with name, description,
+/// pressure, set point and compensation set, and the fitted coefficients.
+pub fn case_scene(
+    base_text: &str,
+    supply_pa: f64,
+    set_point_m: f64,
+    compensation: bool,
+    c: &Compensation,
+) -> std::result::Result<(String, String), String> {
+    let mut doc: toml::Table = toml::from_str(base_text).map_err(|e| e.to_string())?;
+    let name = format!(
+        "linear_comp_u{:.0}_p{:.0}_{}",
+        set_point_m * 1e3,
+        supply_pa / 1e6,
+        if compensation { "on" } else { "off" }
+    );
+    doc.insert("name".into(), toml::Value::String(name.clone()));
+    doc.insert(
+        "description".into(),
+        toml::Value::String(format!(
+            "Linear drive, u = {:.0} mm, p0 = {:.0} MPa, set-point compensation {}",
+            set_point_m * 1e3,
+            supply_pa / 1e6,
+            if compensation { "on" } else { "off" }
+        )),
+    );
+    let table = |doc: &mut toml::Table, key: &str| -> toml::Table {
+        doc.get(key)
+            .and_then(|v| v.as_table())
+            .cloned()
+            .unwrap_or_default()
+    };
+    let mut hyd = table(&mut doc, "hydraulics");
+    hyd.insert("supply_pressure_pa".into(), toml::Value::Float(supply_pa));
+    doc.insert("hydraulics".into(), toml::Value::Table(hyd));
+    let mut drive = table(&mut doc, "drive");
+    drive.insert("set_point_m".into(), toml::Value::Float(set_point_m));
+    drive.insert("compensation".into(), toml::Value::Boolean(compensation));
+    let mut coef = toml::Table::new();
+    coef.insert(
+        "c_a".into(),
+        toml::Value::Array(c.c_a.iter().map(|v| toml::Value::Float(*v)).collect()),
+    );
+    coef.insert(
+        "c_u".into(),
+        toml::Value::Array(c.c_u.iter().map(|v| toml::Value::Float(*v)).collect()),
+    );
+    drive.insert("coefficients".into(), toml::Value::Table(coef));
+    doc.insert("drive".into(), toml::Value::Table(drive));
+    let body = toml::to_string_pretty(&doc).map_err(|e| e.to_string())?;
+    Ok((name, body))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fit_recovers_a_separable_law() {
+        // Rule: data made from a cubic c_a and a linear c_u (1 at the mean u) are fitted back.
+        let (ca, cu) = ([2.0, 3.0, 1.0, 0.5], [0.8, 2.0]);
+        let (mut h, mut u, mut k) = (vec![], vec![], vec![]);
+        for i in 0..5 {
+            for uu in [0.08, 0.095, 0.11] {
+                let hb = -0.15 - 0.025 * i as f64;
+                let c_a: f64 = ca.iter().enumerate().map(|(j, c)| c * hb.powi(j as i32)).sum();
+                h.push(hb);
+                u.push(uu);
+                k.push(c_a * (cu[0] + cu[1] * uu));
+            }
+        }
+        let c = fit(&h, &u, &k).unwrap();
+        for i in 0..h.len() {
+            let got = c.c_a(h[i]) * c.c_u(u[i]);
+            assert!((got - k[i]).abs() < 1e-9, "{got} vs {}", k[i]);
+        }
+        assert!((c.c_u(0.095) - 1.0).abs() < 1e-12);
+    }
+}
