@@ -68,8 +68,8 @@ pub fn bench(
                 walls.push(start.elapsed().as_secs_f64());
             }
             BenchSink::Rerun => {
-                let path = std::env::temp_dir()
-                    .join(format!("boomlab-bench-{}.rrd", std::process::id()));
+                let path =
+                    std::env::temp_dir().join(format!("boomlab-bench-{}.rrd", std::process::id()));
                 let start = Instant::now();
                 let opts = RecordOptions {
                     save: Some(path.clone()),

@@ -249,7 +249,11 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 }
             );
             if let Some(p) = &outcome.rrd {
-                println!("wrote {} (open it with: rerun {})", p.display(), p.display());
+                println!(
+                    "wrote {} (open it with: rerun {})",
+                    p.display(),
+                    p.display()
+                );
             }
             if let Some(e) = outcome.error {
                 eprintln!("error: {e}");
@@ -437,7 +441,8 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 print_calibration(&cal);
             }
             if let Some(dir) = write_scenes {
-                std::fs::create_dir_all(&dir).map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
+                std::fs::create_dir_all(&dir)
+                    .map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
                 for u in [0.080, 0.110] {
                     for p in [5e6, 9e6, 11e6] {
                         for on in [false, true] {

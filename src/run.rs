@@ -10,7 +10,6 @@ use crate::sim::Sim;
 use crate::telemetry::{Recording, Summary};
 use crate::viz::{self, RecordOptions, RerunSink, Scenery};
 
-
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
     /// Output folder (default `runs/<scene name>/`).
@@ -58,7 +57,10 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         record.save = Some(viz::default_rrd_path(&out_dir));
     }
     let (stream, mut sink_errors) = viz::open_stream(&scene.name, &record);
-    let rrd = stream.as_ref().and(record.save.clone()).filter(|p| p.exists());
+    let rrd = stream
+        .as_ref()
+        .and(record.save.clone())
+        .filter(|p| p.exists());
     let start = Instant::now();
     let live = record.spawn || record.connect.is_some();
     let (result, recording, mut rerun) = match stream {

@@ -790,14 +790,24 @@ impl Scene {
         }
         if let Some(d) = &self.drive {
             if self.control.is_some() || !self.inputs.is_empty() {
-                return Err("field `drive`: the drive's controller takes no `control` or `inputs`".into());
+                return Err(
+                    "field `drive`: the drive's controller takes no `control` or `inputs`".into(),
+                );
             }
             let j = model.joint_index(&d.joint).ok_or_else(|| {
-                format!("field `drive.joint`: the machine has no joint `{}`", d.joint)
+                format!(
+                    "field `drive.joint`: the machine has no joint `{}`",
+                    d.joint
+                )
             })?;
             let stroke = model.joints[j].limits.map_or(f64::INFINITY, |l| l.1 - l.0);
             d.validate(stroke, self.hydraulics.supply_pressure_pa)?;
-            if !self.sensors.chips(model).iter().any(|c| c.name == d.accel_chip) {
+            if !self
+                .sensors
+                .chips(model)
+                .iter()
+                .any(|c| c.name == d.accel_chip)
+            {
                 return Err(format!(
                     "field `drive.accel_chip`: no MEMS chip `{}` in sensors.mems",
                     d.accel_chip

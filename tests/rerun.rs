@@ -27,7 +27,13 @@ fn count(msgs: impl IntoIterator<Item = LogMsg>) -> (Counts, usize) {
                 continue;
             }
             let e = out
-                .entry(chunk.entity_path().to_string().trim_start_matches('/').to_string())
+                .entry(
+                    chunk
+                        .entity_path()
+                        .to_string()
+                        .trim_start_matches('/')
+                        .to_string(),
+                )
                 .or_default();
             if chunk.is_static() {
                 e.0 += chunk.num_rows();
@@ -56,8 +62,16 @@ fn record_in_memory(scene: &str, sets: &[&str]) -> (Counts, usize, usize) {
 
 #[test]
 fn default_scene_recording_has_every_entity_once_per_tick() {
-    let (c, blueprint_chunks, ticks) =
-        record_in_memory("hiab_path_sfc_mems.toml", &["duration_s=1.3"]);
+    // The default scene with a short path (the whole one takes 14 s).
+    let (c, blueprint_chunks, ticks) = record_in_memory(
+        "hiab_path_sfc_mems.toml",
+        &[
+            "duration_s=1.3",
+            "path.start_s=0.5",
+            "path.points_m=[[1.8, 0.4], [1.9, 0.45]]",
+            "path.segment_s=0.6",
+        ],
+    );
     assert_eq!(ticks, 650, "1.3 s at 500 Hz");
     let temporal = |e: &str| c.get(e).map(|v| v.1).unwrap_or(0);
     let stat = |e: &str| c.get(e).map(|v| v.0).unwrap_or(0);
@@ -70,20 +84,20 @@ fn default_scene_recording_has_every_entity_once_per_tick() {
         "world/cylinders/tilt",
         "world/cylinders/tilt/rod",
         "world/path/tip",
-        "plots/angle/lift/true",
-        "plots/angle/lift/ref",
-        "plots/angle/lift/fed_back",
-        "plots/angle/tilt/est_mems",
-        "plots/rate/lift/true",
-        "plots/accel/tilt/est_encoder",
-        "plots/valve/lift/command",
-        "plots/valve/tilt/spool",
-        "plots/pressure/lift/chamber_a",
-        "plots/force/tilt/cylinder",
-        "plots/e_c/e_c",
-        "sensors/link1_p/ax/measured",
-        "sensors/link2_p1/az/true",
-        "sensors/lift/enc/measured",
+        "plots/angle/lift",
+        "plots/angle/tilt",
+        "plots/rate/lift",
+        "plots/accel/tilt",
+        "plots/valve/lift",
+        "plots/pressure/tilt",
+        "plots/force/lift",
+        "plots/cylinder/tilt",
+        "plots/tip/x",
+        "plots/e_c",
+        "plots/energy",
+        "sensors/link1_p/ax",
+        "sensors/link2_p1/az",
+        "sensors/lift/enc",
     ] {
         assert_eq!(temporal(e), ticks, "{e}: {c:?}");
     }
@@ -128,12 +142,20 @@ fn tmp(name: &str) -> std::path::PathBuf {
 fn run_saves_a_recording_beside_the_csv_and_it_decodes() {
     let out = tmp("default");
     let o = Command::new(common::boomlab_bin())
-        .args(["run", "--out", out.to_str().unwrap(), "--set", "duration_s=0.6"])
+        .args([
+            "run",
+            "scenes/hiab_valve_steps.toml",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--set", "duration_s=0.6"])
+        .current_dir(common::repo())
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let c = decode_file(&out.join("recording.rrd"));
-    assert_eq!(c["plots/angle/lift/true"].1, 300);
+    assert_eq!(c["plots/angle/lift"].1, 300);
+    assert_eq!(c["sensors/link1_p/gx"].1, 300);
     assert!(out.join("telemetry.csv").exists());
 }
 
@@ -153,14 +175,19 @@ fn a_run_that_blows_up_still_leaves_a_valid_recording_up_to_the_error() {
         .current_dir(common::repo())
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "error");
     let ticks = summary["control_ticks"].as_u64().unwrap() as usize;
     assert!(ticks > 0);
     let c = decode_file(&out.join("recording.rrd"));
-    assert_eq!(c["plots/angle/lift/true"].1, ticks);
+    assert_eq!(c["plots/angle/lift"].1, ticks);
     assert_eq!(c["events"].1, 1, "the error is in the recording");
 }
 
@@ -181,8 +208,15 @@ fn unusable_sinks_are_named_and_the_csv_is_still_written() {
     ] {
         let out = tmp(name);
         let o = Command::new(common::boomlab_bin())
-            .args(["run", "--out", out.to_str().unwrap(), "--set", "duration_s=0.2"])
+            .args([
+                "run",
+                "scenes/hiab_valve_steps.toml",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--set", "duration_s=0.2"])
             .args(args)
+            .current_dir(common::repo())
             // No viewer on PATH.
             .env("PATH", "/nonexistent")
             .output()

@@ -143,7 +143,11 @@ pub fn fit(h_b: &[f64], u: &[f64], k: &[f64]) -> Option<Compensation> {
         c.c_u = [c.c_u[0] / norm, c.c_u[1] / norm];
         c.c_a.iter_mut().for_each(|v| *v *= norm);
     }
-    c.c_a.iter().chain(&c.c_u).all(|v| v.is_finite()).then_some(c)
+    c.c_a
+        .iter()
+        .chain(&c.c_u)
+        .all(|v| v.is_finite())
+        .then_some(c)
 }
 
 /// The whole procedure.
@@ -194,7 +198,9 @@ pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Cali
     let us: Vec<f64> = moves.iter().map(|m| m.set_point_m).collect();
     let k: Vec<f64> = moves.iter().map(|m| m.set_point_m / m.final_m).collect();
     let coefficients = fit(&hb, &us, &k).ok_or_else(|| {
-        Error::Input("calibrate-compensation: the moves cannot identify c_a and c_u (all h_b equal?)".into())
+        Error::Input(
+            "calibrate-compensation: the moves cannot identify c_a and c_u (all h_b equal?)".into(),
+        )
     })?;
     let max_fit_error_m = moves
         .iter()
@@ -278,7 +284,11 @@ mod tests {
         for i in 0..5 {
             for uu in [0.08, 0.095, 0.11] {
                 let hb = -0.15 - 0.025 * i as f64;
-                let c_a: f64 = ca.iter().enumerate().map(|(j, c)| c * hb.powi(j as i32)).sum();
+                let c_a: f64 = ca
+                    .iter()
+                    .enumerate()
+                    .map(|(j, c)| c * hb.powi(j as i32))
+                    .sum();
                 h.push(hb);
                 u.push(uu);
                 k.push(c_a * (cu[0] + cu[1] * uu));

@@ -197,7 +197,9 @@ impl DriveScene {
         }
         if let Some(c) = &self.coefficients {
             if c.c_a.is_empty() || c.c_a.iter().chain(&c.c_u).any(|v| !v.is_finite()) {
-                return Err("field `drive.coefficients`: c_a and c_u must be finite, c_a not empty".into());
+                return Err(
+                    "field `drive.coefficients`: c_a and c_u must be finite, c_a not empty".into(),
+                );
             }
         }
         let m = &self.model;
@@ -211,7 +213,9 @@ impl DriveScene {
             ("nominal_supply_pa", m.nominal_supply_pa),
         ] {
             if !finite_pos(v) {
-                return Err(format!("field `drive.model.{name}`: must be positive, got {v}"));
+                return Err(format!(
+                    "field `drive.model.{name}`: must be positive, got {v}"
+                ));
             }
         }
         if !(m.rod_m > 0.0 && m.rod_m < m.bore_m) {
@@ -227,11 +231,15 @@ impl DriveScene {
             ("kd", self.pid.kd),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("field `drive.pid.{name}`: must be finite and ≥ 0, got {v}"));
+                return Err(format!(
+                    "field `drive.pid.{name}`: must be finite and ≥ 0, got {v}"
+                ));
             }
         }
         if !finite_pos(self.reference_resolution_m) || !(self.start_s >= 0.0) {
-            return Err("field `drive.reference_resolution_m` / `drive.start_s`: must be positive".into());
+            return Err(
+                "field `drive.reference_resolution_m` / `drive.start_s`: must be positive".into(),
+            );
         }
         Ok(())
     }

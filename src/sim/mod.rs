@@ -300,11 +300,12 @@ impl Sim {
         }
         if let Some(d) = &scene.drive {
             let j = sim.model.joint_index(&d.joint).expect("validated");
-            let act = sim
-                .actuators
-                .iter()
-                .find(|a| a.joint == j)
-                .ok_or_else(|| input_err(format!("field `drive.joint`: `{}` has no cylinder", d.joint)))?;
+            let act = sim.actuators.iter().find(|a| a.joint == j).ok_or_else(|| {
+                input_err(format!(
+                    "field `drive.joint`: `{}` has no cylinder",
+                    d.joint
+                ))
+            })?;
             // The model's valve: the flow the real valve gives the unloaded cylinder at the
             // nominal supply, where p_A A = p_B a A and Q_B = a Q_A give
             // p_S − p_A = p_S / (1 + a³).

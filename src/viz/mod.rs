@@ -91,9 +91,10 @@ pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>,
             .filter(|d| !d.as_os_str().is_empty())
             .map_or(Ok(()), std::fs::create_dir_all)
             .and_then(|_| std::fs::File::create(path).map(drop));
-        match created.map_err(|e| e.to_string()).and_then(|_| {
-            FileSink::new(path).map_err(|e| e.to_string())
-        }) {
+        match created
+            .map_err(|e| e.to_string())
+            .and_then(|_| FileSink::new(path).map_err(|e| e.to_string()))
+        {
             Ok(sink) => sinks.push(Box::new(sink)),
             Err(e) => warnings.push(format!(
                 "{}: cannot write the recording ({e}); not recording to a file",
@@ -105,10 +106,19 @@ pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>,
     if opts.spawn {
         match rerun::spawn(&rerun::SpawnOptions::default()) {
             Ok(_) => grpc_url = Some(grpc_url.unwrap_or_else(|| DEFAULT_URL.to_string())),
-            Err(e) => warnings.push(format!(
-                "--spawn: could not start the Rerun viewer ({e}); install it with \
-                 `pip install rerun-sdk==0.36.3` so that `rerun` is on PATH"
-            )),
+            Err(e) => {
+                let why = match e {
+                    rerun::SpawnError::ExecutableNotFoundInPath { .. }
+                    | rerun::SpawnError::ExecutableNotFound { .. } => {
+                        "no `rerun` executable on PATH".to_string()
+                    }
+                    // Keep the message on one line.
+                    other => other.to_string().replace('\n', " "),
+                };
+                warnings.push(format!(
+                    "--spawn: could not start the Rerun viewer: {why} (install it with `pip install rerun-sdk==0.36.3`); not streaming"
+                ))
+            }
         }
     }
     if let Some(url) = grpc_url {
@@ -130,7 +140,8 @@ pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>,
     }
     match RecordingStreamBuilder::new("boomlab")
         .recording_name(app)
-        .set_sinks(sinks) {
+        .set_sinks(sinks)
+    {
         Ok(rec) => (Some(rec), warnings),
         Err(e) => {
             warnings.push(format!("rerun: cannot open the recording stream ({e})"));
@@ -209,7 +220,13 @@ pub struct Scenery {
 /// Entity names may not hold spaces or slashes.
 fn entity_name(s: &str) -> String {
     s.chars()
-        .map(|c| if c.is_alphanumeric() || c == '_' || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -273,7 +290,11 @@ impl Scenery {
                 .map(|xy| v3(&(o + h * xy[0] + up * xy[1])))
                 .collect()
         });
-        let q_columns = model.joints.iter().map(|j| format!("{}_q", j.name)).collect();
+        let q_columns = model
+            .joints
+            .iter()
+            .map(|j| format!("{}_q", j.name))
+            .collect();
         Scenery {
             body_entities,
             cylinders,
@@ -299,12 +320,21 @@ pub fn telemetry_series(col: &str, joints: &[String]) -> Option<Series> {
     if col == "t" {
         return None;
     }
-    let s = |entity: String, scale: f64, label: String| Some(Series { entity, scale, label });
+    let s = |entity: String, scale: f64, label: String| {
+        Some(Series {
+            entity,
+            scale,
+            label,
+        })
+    };
     // Longest joint name first, so that `a_b_q` matches joint `a_b` rather than `a`.
     let mut by_len: Vec<&String> = joints.iter().collect();
     by_len.sort_by_key(|j| std::cmp::Reverse(j.len()));
     for j in by_len {
-        let Some(rest) = col.strip_prefix(j.as_str()).and_then(|r| r.strip_prefix('_')) else {
+        let Some(rest) = col
+            .strip_prefix(j.as_str())
+            .and_then(|r| r.strip_prefix('_'))
+        else {
             continue;
         };
         let je = entity_name(j);
@@ -328,13 +358,37 @@ pub fn telemetry_series(col: &str, joints: &[String]) -> Option<Series> {
             }
         }
         return match rest {
-            "u" => s(format!("plots/valve/{je}/command"), 1.0, format!("{j} command")),
+            "u" => s(
+                format!("plots/valve/{je}/command"),
+                1.0,
+                format!("{j} command"),
+            ),
             "spool" => s(format!("plots/valve/{je}/spool"), 1.0, format!("{j} spool")),
-            "pa" => s(format!("plots/pressure/{je}/chamber_a"), 1e-6, format!("{j} p_A")),
-            "pb" => s(format!("plots/pressure/{je}/chamber_b"), 1e-6, format!("{j} p_B")),
-            "cyl_force" => s(format!("plots/force/{je}/cylinder"), 1e-3, format!("{j} force")),
-            "cyl_len" => s(format!("plots/cylinder/{je}/length"), 1.0, format!("{j} length")),
-            "cyl_vel" => s(format!("plots/cylinder/{je}/rate"), 1.0, format!("{j} rate")),
+            "pa" => s(
+                format!("plots/pressure/{je}/chamber_a"),
+                1e-6,
+                format!("{j} p_A"),
+            ),
+            "pb" => s(
+                format!("plots/pressure/{je}/chamber_b"),
+                1e-6,
+                format!("{j} p_B"),
+            ),
+            "cyl_force" => s(
+                format!("plots/force/{je}/cylinder"),
+                1e-3,
+                format!("{j} force"),
+            ),
+            "cyl_len" => s(
+                format!("plots/cylinder/{je}/length"),
+                1.0,
+                format!("{j} length"),
+            ),
+            "cyl_vel" => s(
+                format!("plots/cylinder/{je}/rate"),
+                1.0,
+                format!("{j} rate"),
+            ),
             other => s(
                 format!("plots/other/{je}/{}", entity_name(other)),
                 1.0,
@@ -348,9 +402,17 @@ pub fn telemetry_series(col: &str, joints: &[String]) -> Option<Series> {
         "tip_x" | "tip_y" | "tip_x_ref" | "tip_y_ref" => {
             let axis = &col[4..5];
             let kind = if col.ends_with("_ref") { "ref" } else { "true" };
-            s(format!("plots/tip/{axis}/{kind}"), 1.0, format!("tip {axis} {kind}"))
+            s(
+                format!("plots/tip/{axis}/{kind}"),
+                1.0,
+                format!("tip {axis} {kind}"),
+            )
         }
-        other => s(format!("plots/other/{}", entity_name(other)), 1.0, other.to_string()),
+        other => s(
+            format!("plots/other/{}", entity_name(other)),
+            1.0,
+            other.to_string(),
+        ),
     }
 }
 
@@ -365,7 +427,11 @@ pub fn sensor_series(col: &str) -> Option<Series> {
     };
     let (sensor, axis) = base.rsplit_once('_')?;
     Some(Series {
-        entity: format!("sensors/{}/{}/{kind}", entity_name(sensor), entity_name(axis)),
+        entity: format!(
+            "sensors/{}/{}/{kind}",
+            entity_name(sensor),
+            entity_name(axis)
+        ),
         scale: 1.0,
         label: format!("{sensor} {axis} {kind}"),
     })
@@ -520,14 +586,18 @@ impl Streamer {
                 .map_err(rr_err)?;
             rec.log_static(
                 s.entity.as_str(),
-                &rerun::Arrows3D::from_vectors([[0.12, 0.0, 0.0], [0.0, 0.12, 0.0], [0.0, 0.0, 0.12]])
-                    .with_colors([
-                        rerun::Color::from_rgb(230, 40, 40),
-                        rerun::Color::from_rgb(40, 200, 40),
-                        rerun::Color::from_rgb(40, 80, 230),
-                    ])
-                    .with_radii([0.006])
-                    .with_labels([s.name.clone(), String::new(), String::new()]),
+                &rerun::Arrows3D::from_vectors([
+                    [0.12, 0.0, 0.0],
+                    [0.0, 0.12, 0.0],
+                    [0.0, 0.0, 0.12],
+                ])
+                .with_colors([
+                    rerun::Color::from_rgb(230, 40, 40),
+                    rerun::Color::from_rgb(40, 200, 40),
+                    rerun::Color::from_rgb(40, 80, 230),
+                ])
+                .with_radii([0.006])
+                .with_labels([s.name.clone(), String::new(), String::new()]),
             )
             .map_err(rr_err)?;
         }
@@ -572,8 +642,7 @@ impl Streamer {
             self.rec
                 .log_static(
                     g.entity.as_str(),
-                    &rerun::SeriesLines::new()
-                        .with_names(g.members.iter().map(|m| m.2.clone())),
+                    &rerun::SeriesLines::new().with_names(g.members.iter().map(|m| m.2.clone())),
                 )
                 .map_err(rr_err)?;
         }
@@ -712,8 +781,17 @@ impl Streamer {
     }
 
     fn begin(&mut self, columns: Vec<String>) -> Result<()> {
-        let joints: Vec<String> = self.scenery.model.joints.iter().map(|j| j.name.clone()).collect();
-        let series: Vec<_> = columns.iter().map(|c| telemetry_series(c, &joints)).collect();
+        let joints: Vec<String> = self
+            .scenery
+            .model
+            .joints
+            .iter()
+            .map(|j| j.name.clone())
+            .collect();
+        let series: Vec<_> = columns
+            .iter()
+            .map(|c| telemetry_series(c, &joints))
+            .collect();
         self.groups = group_series(&series);
         self.t_col = columns.iter().position(|c| c == "t").unwrap_or(0);
         self.columns = columns;
@@ -762,7 +840,11 @@ impl RerunSink {
     /// A sink whose rows go out every [`Self::CHUNK_S`], or every [`Self::LIVE_CHUNK_S`] if
     /// `live`.
     pub fn new(rec: RecordingStream, scenery: Scenery, control_hz: f64, live: bool) -> RerunSink {
-        let chunk_s = if live { Self::LIVE_CHUNK_S } else { Self::CHUNK_S };
+        let chunk_s = if live {
+            Self::LIVE_CHUNK_S
+        } else {
+            Self::CHUNK_S
+        };
         let (tx, rx) = std::sync::mpsc::channel::<Msg>();
         let mut streamer = Streamer {
             rec,
@@ -807,7 +889,12 @@ impl RerunSink {
     /// Hands the rows not sent yet to the worker.
     pub fn flush(&mut self) {
         // (The rows may have been taken out of `recording` after a flush: nothing is left.)
-        let rows = self.recording.rows.get(self.flushed..).unwrap_or(&[]).to_vec();
+        let rows = self
+            .recording
+            .rows
+            .get(self.flushed..)
+            .unwrap_or(&[])
+            .to_vec();
         self.flushed = self.recording.rows.len();
         let sensor_rows = match &self.recording.sensors {
             Some(s) => {

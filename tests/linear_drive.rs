@@ -1,0 +1,112 @@
+//! Rule: on Rybarczyk's linear drive the rod runs open loop in position behind a model-based
+//! PID, so its final position follows the supply pressure; the MEMS set-point compensation
+//! (eq. 2, with the shipped calibration) brings it within 4 mm of the set point at every tested
+//! pressure and set point, between the calibration points too.
+
+mod common;
+
+use boomlab::linear::calibrate;
+use boomlab::scene::SceneSource;
+
+/// (final error from the reference sensor in m, the model's corrected set point in m).
+fn final_error(scene: &str, sets: &[&str]) -> (f64, f64) {
+    let (_, sim) = common::run(scene, sets);
+    let (d, _) = sim.drive.as_ref().expect("a drive scene");
+    (d.ref_position_m - d.scene.set_point_m, d.set_point_m)
+}
+
+#[test]
+fn without_compensation_the_error_grows_as_the_pressure_leaves_the_nominal() {
+    for u in ["80", "110"] {
+        let e = |p: &str| final_error(&format!("linear_comp_u{u}_p{p}_off.toml"), &[]).0;
+        let (e5, e9, e11) = (e("5"), e("9"), e("11"));
+        // Lower pressure: slower rod, it stops short; higher: it overshoots the set point.
+        assert!(e5 < -0.015 && e11 > 0.004, "u {u}: {e5} {e9} {e11}");
+        assert!(e5.abs() > 4.0 * e9.abs() && e11.abs() > 2.0 * e9.abs());
+    }
+}
+
+#[test]
+fn with_compensation_all_six_cases_end_within_four_millimetres() {
+    for u in ["80", "110"] {
+        for p in ["5", "9", "11"] {
+            let (e, x) = final_error(&format!("linear_comp_u{u}_p{p}_on.toml"), &[]);
+            assert!(e.abs() <= 4e-3, "u {u} mm, p0 {p} MPa: {:.2} mm", e * 1e3);
+            // The correction did act: the model's set point moved away from u.
+            let u_m: f64 = u.parse::<f64>().unwrap() * 1e-3;
+            if p != "9" {
+                assert!((x - u_m).abs() > 3e-3, "x {x} for u {u_m}");
+            }
+        }
+    }
+}
+
+#[test]
+fn compensation_holds_between_the_calibration_points() {
+    for (u, p) in [
+        ("0.087", "6e6"),
+        ("0.095", "8e6"),
+        ("0.103", "10e6"),
+        ("0.1", "6.5e6"),
+    ] {
+        let (e, _) = final_error(
+            "linear_comp_u80_p5_on.toml",
+            &[
+                &format!("drive.set_point_m={u}"),
+                &format!("hydraulics.supply_pressure_pa={p}"),
+            ],
+        );
+        assert!(e.abs() <= 4e-3, "u {u} m, p0 {p} Pa: {:.2} mm", e * 1e3);
+    }
+}
+
+#[test]
+fn calibration_fits_the_moves_and_separates_the_pressures() {
+    // Rule (Rybarczyk Table 2): h_b separates the pressures far beyond its scatter; the fitted
+    // c_a c_u reproduces each move's needed set point within 4 mm.
+    let src = SceneSource::from_file(&common::scene_path("linear_drive.toml")).unwrap();
+    let cal = calibrate::calibrate(
+        &src,
+        &calibrate::CalibrationOptions {
+            pressures_pa: vec![5e6, 8e6, 11e6],
+            set_points_m: vec![0.08, 0.11],
+            repeats: 3,
+            sets: vec![],
+        },
+    )
+    .unwrap();
+    assert_eq!(cal.moves.len(), 18);
+    assert!(cal.max_fit_error_m < 4e-3, "{}", cal.max_fit_error_m);
+    for u in [0.08, 0.11] {
+        let hb: Vec<_> = cal.h_b.iter().filter(|s| s.set_point_m == u).collect();
+        for w in hb.windows(2) {
+            let gap = (w[1].mean - w[0].mean).abs();
+            assert!(gap > 20.0 * (w[0].std + w[1].std), "{:?}", w);
+        }
+        assert!(hb
+            .iter()
+            .all(|s| s.type_a > 0.0 && s.mean_deviation <= s.std * 1.01));
+    }
+}
+
+#[test]
+fn bad_drive_input_is_refused_with_the_field_named() {
+    use std::process::Command;
+    for (set, needle) in [
+        ("drive.set_point_m=0.3", "drive.set_point_m"),
+        ("drive.set_point_m=-0.01", "drive.set_point_m"),
+        ("hydraulics.supply_pressure_pa=35e6", "valve's rating"),
+        ("drive.accel_chip=\"nowhere\"", "drive.accel_chip"),
+        ("drive.model.mass_kg=0", "drive.model.mass_kg"),
+    ] {
+        let o = Command::new(common::boomlab_bin())
+            .args(["check", "scenes/linear_drive.toml", "--set", set])
+            .current_dir(common::repo())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(needle), "{set}: {err}");
+        assert_eq!(err.lines().count(), 1, "{set}: {err}");
+    }
+}
