@@ -142,6 +142,29 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Identify an ARX model of the linear drive from its draw-wire sensor (seeds/001_…).
+    Sysid {
+        /// Record scene [default: the built-in scenes/linear_wire_sysid.toml].
+        scene: Option<PathBuf>,
+        /// Print JSON: {"fit_percent", "a", "b", "nk", ...}.
+        #[arg(long)]
+        json: bool,
+        /// Overrides of the scene, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+    /// Ziegler–Nichols ultimate gain and period on the ARX model and on the simulated drive,
+    /// and the P, PI, PD and PID gains of the paper's Table 1.
+    TuneZn {
+        /// Record scene [default: the built-in scenes/linear_wire_sysid.toml].
+        scene: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Overrides of the scene, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// The paper's experiment: the default path with P and SFC, encoder and MEMS feedback.
     Compare {
         /// Gain preset: tuned or paper.
@@ -415,6 +438,111 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Command::Sysid { scene, json, sets } => {
+            let src = match &scene {
+                Some(p) => SceneSource::from_file(p)?,
+                None => SceneSource::builtin("linear_wire_sysid.toml").expect("built in"),
+            };
+            let rec = boomlab::linear::sysid::record(&src, &sets)?;
+            let id = boomlab::linear::sysid::identify(&rec, 4, 4, 1)?;
+            if json {
+                let v = serde_json::json!({
+                    "fit_percent": id.fit_percent,
+                    "a": id.arx.a,
+                    "b": id.arx.b,
+                    "nk": id.arx.nk,
+                    "ts_s": id.arx.ts,
+                    "samples": id.samples,
+                    "estimation_samples": id.estimation_samples,
+                    "residual_autocorr": id.residual_autocorr,
+                    "residual_input_xcorr": id.residual_input_xcorr,
+                    "bound_99": id.bound_99,
+                });
+                println!("{}", serde_json::to_string_pretty(&v).expect("json"));
+            } else {
+                print_identification(&id);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::TuneZn { scene, json, sets } => {
+            let src = match &scene {
+                Some(p) => SceneSource::from_file(p)?,
+                None => SceneSource::builtin("linear_wire_sysid.toml").expect("built in"),
+            };
+            use boomlab::linear::sysid;
+            let rec = sysid::record(&src, &sets)?;
+            let id = sysid::identify(&rec, 4, 4, 1)?;
+            let (k_m, t_m) = sysid::ultimate_on_model(&id.arx).ok_or_else(|| {
+                Error::Input("tune-zn: the ARX model has no finite ultimate gain".into())
+            })?;
+            let (k_d, t_d) = sysid::ultimate_on_drive(&src, &sets, k_m)?;
+            let rows = |k: f64, t: f64| -> Vec<serde_json::Value> {
+                sysid::zn_table(k, t)
+                    .into_iter()
+                    .map(|(name, kp, ti, td)| {
+                        let ki = if ti.is_nan() { 0.0 } else { kp / ti };
+                        let kd = if td.is_nan() { 0.0 } else { kp * td };
+                        serde_json::json!({"controller": name, "kp": kp, "ti_s": if ti.is_nan() { None } else { Some(ti) }, "td_s": if td.is_nan() { None } else { Some(td) }, "ki": ki, "kd": kd})
+                    })
+                    .collect()
+            };
+            // The shipped closed loops (the drive's PID row) on the drive and on the model.
+            let mut agreement = serde_json::Map::new();
+            for name in ["step", "sine"] {
+                let cl = SceneSource::builtin(&format!("linear_wire_pid_{name}.toml"))
+                    .expect("built in");
+                let (fit, r, y, _) = sysid::closed_loop_agreement(&id.arx, &cl, &[])?;
+                let n = r.len();
+                let tail = n - n / 10;
+                let sse = (tail..n).map(|k| r[k] - y[k]).sum::<f64>() / (n - tail) as f64;
+                agreement.insert(
+                    name.into(),
+                    serde_json::json!({"fit_percent": fit, "mean_error_last_10pc_m": sse}),
+                );
+            }
+            let v = serde_json::json!({
+                "model": {"kcr": k_m, "tcr_s": t_m, "gains": rows(k_m, t_m)},
+                "drive": {"kcr": k_d, "tcr_s": t_d, "gains": rows(k_d, t_d)},
+                "fit_percent": id.fit_percent,
+                "closed_loop": agreement,
+            });
+            if json {
+                println!("{}", serde_json::to_string_pretty(&v).expect("json"));
+            } else {
+                println!("ultimate gain and period (P control on the wire reading, gains in 1/m):");
+                println!("  ARX model:       Kcr {k_m:.3}  Tcr {t_m:.4} s");
+                println!("  simulated drive: Kcr {k_d:.3}  Tcr {t_d:.4} s");
+                println!("  (paper: Kcr 0.46, Tcr 7.1481, in its own units)");
+                for (name, a) in &agreement {
+                    println!(
+                        "closed loop ({name}, scenes/linear_wire_pid_{name}.toml): ARX model against the drive: fit {:.2} % (paper: 98 %); mean error over the last 10 %: {:+.4} mm",
+                        a["fit_percent"].as_f64().unwrap_or(f64::NAN),
+                        a["mean_error_last_10pc_m"].as_f64().unwrap_or(f64::NAN) * 1e3
+                    );
+                }
+                let (kp, ti, td) = (0.6 * k_m, 0.5 * t_m, 0.12 * t_m);
+                println!(
+                    "adjusted PID from the ARX model (Ki x0.36, Kd x0.38, the paper's Table 2 step set against its ZN values): Kp {kp:.3}, Ki {:.2}, Kd {:.4}",
+                    0.36 * kp / ti,
+                    0.38 * kp * td
+                );
+                for (label, k, t) in [("ARX model", k_m, t_m), ("simulated drive", k_d, t_d)] {
+                    println!("Table 1 gains from the {label}:");
+                    println!(
+                        "  {:<4} {:>10} {:>10} {:>10} {:>10} {:>10}",
+                        "", "Kp", "Ti s", "Td s", "Ki", "Kd"
+                    );
+                    for (name, kp, ti, td) in sysid::zn_table(k, t) {
+                        let ki = if ti.is_nan() { 0.0 } else { kp / ti };
+                        let kd = if td.is_nan() { 0.0 } else { kp * td };
+                        println!(
+                            "  {name:<4} {kp:>10.4} {ti:>10.4} {td:>10.4} {ki:>10.4} {kd:>10.4}"
+                        );
+                    }
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::CalibrateCompensation {
             scene,
             pressures_mpa,
@@ -675,5 +803,41 @@ fn print_calibration(cal: &boomlab::linear::calibrate::Calibration) {
     println!(
         "largest set-point error of the fit over the moves: {:.2} mm",
         cal.max_fit_error_m * 1e3
+    );
+}
+
+fn print_identification(id: &boomlab::linear::sysid::Identification) {
+    println!(
+        "ARX(4, 4, 1) at Ts = {} s from {} samples ({} for estimation, the rest for validation)",
+        id.arx.ts, id.samples, id.estimation_samples
+    );
+    let a: Vec<String> = id.arx.a.iter().map(|v| format!("{v:+.5}")).collect();
+    let b: Vec<String> = id.arx.b.iter().map(|v| format!("{v:+.6}")).collect();
+    println!(
+        "A(q) = 1 {}",
+        a.iter()
+            .enumerate()
+            .map(|(i, v)| format!("{v} q^-{}", i + 1))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!(
+        "B(q) = {}",
+        b.iter()
+            .enumerate()
+            .map(|(i, v)| format!("{v} q^-{}", i + id.arx.nk))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!(
+        "validation best fit: {:.2} % (paper: 92.8 %)",
+        id.fit_percent
+    );
+    let worst = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    println!(
+        "residuals: |autocorrelation| max {:.3}, |cross-correlation with u| max {:.3}, 99 % bound {:.3}",
+        worst(&id.residual_autocorr),
+        worst(&id.residual_input_xcorr),
+        id.bound_99
     );
 }

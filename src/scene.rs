@@ -38,6 +38,18 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         "linear_drive.toml",
         include_str!("../scenes/linear_drive.toml"),
     ),
+    (
+        "linear_wire_sysid.toml",
+        include_str!("../scenes/linear_wire_sysid.toml"),
+    ),
+    (
+        "linear_wire_pid_step.toml",
+        include_str!("../scenes/linear_wire_pid_step.toml"),
+    ),
+    (
+        "linear_wire_pid_sine.toml",
+        include_str!("../scenes/linear_wire_pid_sine.toml"),
+    ),
 ];
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -87,6 +99,10 @@ pub struct Scene {
     /// Rybarczyk's linear-drive experiment: a model-based controller on one prismatic joint.
     #[serde(default)]
     pub drive: Option<crate::linear::DriveScene>,
+    /// A draw-wire sensor on a prismatic joint and the loop at its sample rate
+    /// (identification excitation or PID; seeds/001_…).
+    #[serde(default)]
+    pub wire: Option<crate::linear::wire::WireScene>,
     #[serde(default)]
     pub output: Output,
 }
@@ -813,6 +829,23 @@ impl Scene {
                     d.accel_chip
                 ));
             }
+        }
+        if let Some(w) = &self.wire {
+            if self.control.is_some() || !self.inputs.is_empty() || self.drive.is_some() {
+                return Err(
+                    "field `wire`: the wire loop takes no `control`, `inputs` or `drive`".into(),
+                );
+            }
+            let j = model.joint_index(&w.joint).ok_or_else(|| {
+                format!("field `wire.joint`: the machine has no joint `{}`", w.joint)
+            })?;
+            if model.joints[j].kind != crate::model::JointKind::Prismatic {
+                return Err(format!(
+                    "field `wire.joint`: `{}` is not prismatic",
+                    w.joint
+                ));
+            }
+            w.validate(self.rates.control_hz)?;
         }
         if let Some(p) = &self.path {
             let boom = crate::control::kinematics::Boom2::from_model(model, &self.output.tip_frame)

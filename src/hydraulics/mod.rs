@@ -227,6 +227,11 @@ pub struct CylinderParams {
     pub bore_m: f64,
     /// Rod diameter (m). Paper Sect. III: ø45 mm.
     pub rod_m: f64,
+    /// A through rod (double-rod cylinder): both chambers have the annulus area. The draw-wire
+    /// paper's actuator model (seeds/001_…, eqs. 2–5: one area A, the load pressure P_L) is
+    /// such a symmetric cylinder.
+    #[serde(default)]
+    pub double_rod: bool,
     /// Stroke (m). Paper Sect. III: 545 mm. Must match the stroke the URDF joint limits imply.
     pub stroke_m: f64,
     /// Dead volume of the piston-side chamber and its hose (m³). REFERENCE §5: 3–5 L; §7 ≈ 2.75 L.
@@ -245,6 +250,7 @@ impl Default for CylinderParams {
         CylinderParams {
             bore_m: 0.080,
             rod_m: 0.045,
+            double_rod: false,
             stroke_m: 0.545,
             dead_volume_a_m3: 2.75e-3,
             dead_volume_b_m3: 3.0e-3,
@@ -372,8 +378,9 @@ impl Actuator {
         fluid: FluidParams,
         retracted_length_m: f64,
     ) -> Self {
-        let area_a_m2 = std::f64::consts::PI * cyl.bore_m * cyl.bore_m / 4.0;
-        let area_b_m2 = area_a_m2 - std::f64::consts::PI * cyl.rod_m * cyl.rod_m / 4.0;
+        let bore_area = std::f64::consts::PI * cyl.bore_m * cyl.bore_m / 4.0;
+        let area_b_m2 = bore_area - std::f64::consts::PI * cyl.rod_m * cyl.rod_m / 4.0;
+        let area_a_m2 = if cyl.double_rod { area_b_m2 } else { bore_area };
         let k_v = cyl.valve.nominal_flow_m3_s / cyl.valve.nominal_dp_pa.sqrt();
         Actuator {
             cyl,

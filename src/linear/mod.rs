@@ -17,6 +17,8 @@
 
 use nalgebra::{Matrix4, Vector4};
 pub mod calibrate;
+pub mod sysid;
+pub mod wire;
 
 use serde::{Deserialize, Serialize};
 

@@ -96,6 +96,8 @@ pub struct Sim {
     pub controller: Option<Controller>,
     /// Rybarczyk's controller of the linear drive, and the index of its accelerometer chip.
     pub drive: Option<(crate::linear::Rybarczyk, usize)>,
+    /// The draw-wire loop and its joint.
+    pub wire: Option<(crate::linear::wire::WireLoop, usize)>,
     pub q_ref: Vec<f64>,
     pub tip_ref: [f64; 2],
     pub e_c: f64,
@@ -239,6 +241,7 @@ impl Sim {
             path: None,
             controller: None,
             drive: None,
+            wire: None,
             q_ref: Vec::new(),
             tip_ref: [0.0; 2],
             e_c: 0.0,
@@ -319,6 +322,12 @@ impl Sim {
                 .and_then(|s| s.chips.iter().position(|c| c.spec.name == d.accel_chip))
                 .expect("validated chip");
             sim.drive = Some((crate::linear::Rybarczyk::new(d.clone(), k, sim.q[j]), chip));
+        }
+        if let Some(w) = &scene.wire {
+            let j = sim.model.joint_index(&w.joint).expect("validated");
+            let lp =
+                crate::linear::wire::WireLoop::new(w.clone(), sim.q[j], scene.rates.control_hz);
+            sim.wire = Some((lp, j));
         }
         sim.update_reference();
         sim.columns = sim.make_columns();
@@ -456,6 +465,9 @@ impl Sim {
         if self.drive.is_some() {
             c.extend(crate::linear::COLUMNS.map(String::from));
         }
+        if self.wire.is_some() {
+            c.extend(crate::linear::wire::WIRE_COLUMNS.map(String::from));
+        }
         c
     }
 
@@ -545,6 +557,9 @@ impl Sim {
         }
         if let Some((d, _)) = &self.drive {
             d.fill_row(&mut row);
+        }
+        if let Some((w, _)) = &self.wire {
+            w.fill_row(&mut row);
         }
         self.row = row;
     }
@@ -727,6 +742,16 @@ impl Sim {
             let res = d.scene.reference_resolution_m;
             let reference = (self.q[j] / res).round() * res;
             let u = d.update(self.t_s, accel, reference, dt);
+            for (k, a) in self.actuators.iter().enumerate() {
+                if a.joint == j {
+                    cmd[k] = u;
+                }
+            }
+        }
+        if let Some((w, j)) = &mut self.wire {
+            let j = *j;
+            w.sensor.update(self.q[j], self.qd[j], self.qdd[j]);
+            let u = w.update(self.t_s);
             for (k, a) in self.actuators.iter().enumerate() {
                 if a.joint == j {
                     cmd[k] = u;

@@ -396,6 +396,29 @@ pub fn telemetry_series(col: &str, joints: &[String]) -> Option<Series> {
             ),
         };
     }
+    // The linear drive's controller and the draw-wire loop, by quantity.
+    let stand = match col {
+        "drive_y_model" => Some(("drive/position", "model y_m")),
+        "drive_set_point" => Some(("drive/position", "set point x")),
+        "drive_ref_position" => Some(("drive/position", "reference sensor")),
+        "drive_v_model" => Some(("drive/velocity", "model")),
+        "drive_accel" => Some(("drive/accel", "rod accelerometer")),
+        "drive_h_a" => Some(("drive/integrals", "h_a")),
+        "drive_h_b" => Some(("drive/integrals", "h_b")),
+        "drive_phase" => Some(("drive/phase", "phase")),
+        "wire_reading" => Some(("wire/position", "reading")),
+        "wire_sampled" => Some(("wire/position", "sampled")),
+        "wire_reference" => Some(("wire/position", "reference")),
+        "wire_u" => Some(("wire/command", "valve command")),
+        _ => None,
+    };
+    if let Some((group, label)) = stand {
+        return s(
+            format!("plots/{group}/{}", entity_name(label)),
+            1.0,
+            label.to_string(),
+        );
+    }
     match col {
         "e_c" => s("plots/e_c/e_c".into(), 1.0, "e_c".into()),
         "energy_j" => s("plots/energy/mechanical".into(), 1.0, "energy".into()),
@@ -507,6 +530,8 @@ impl Streamer {
             plot("cylinder length and rate (m, m/s)", "/plots/cylinder"),
             plot("tip (m)", "/plots/tip"),
             plot("raw sensor channels (m/s², rad/s)", "/sensors"),
+            plot("linear drive (m, m/s, m/s²)", "/plots/drive"),
+            plot("draw-wire loop (m, command)", "/plots/wire"),
             TextLogView::new("events").with_origin("/events").into(),
         ]);
         let right = Vertical::new([main.into(), more.into()]).with_row_shares([3.0, 1.0]);
