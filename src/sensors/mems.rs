@@ -168,8 +168,8 @@ impl MemsErrors {
 
 impl MemsErrors {
     /// BNO055-like chip (Rybarczyk's linear drive, REFERENCE §2 and §4): its BMA280
-    /// accelerometer at ±4 g (14 bit: 2048 LSB/g) with the 62.5 Hz low-pass (one of the
-    /// selectable bandwidths), its BMG160 gyro.
+    /// accelerometer at ±2 g (14 bit: 4096 LSB/g) with the 62.5 Hz low-pass (one of the
+    /// selectable bandwidths, `sensors.accel.bandwidth_hz`), its BMG160 gyro.
     pub fn bno055() -> Self {
         let dps = std::f64::consts::PI / 180.0;
         MemsErrors {
@@ -185,8 +185,8 @@ impl MemsErrors {
                 bias_correlation_s: 100.0,
                 noise_density: 120e-6 * G0, // 120 µg/√Hz (BMA280 sheet)
                 bandwidth_hz: 62.5,
-                lsb: G0 / 2048.0,
-                range: 4.0 * G0,
+                lsb: G0 / 4096.0,
+                range: 2.0 * G0,
             },
             gyro: AxisErrors {
                 scale_factor_sigma: 0.01,
