@@ -196,6 +196,29 @@ pub struct Identification {
     pub y: Vec<f64>,
 }
 
+/// Runs a wire scene and returns the named columns at the loop's sample instants.
+fn run_sampled(
+    scene: &crate::scene::Scene,
+    model: crate::model::MachineModel,
+    cols: &[&str],
+) -> Result<Vec<Vec<f64>>> {
+    let w = scene
+        .wire
+        .as_ref()
+        .ok_or_else(|| Error::Input("not a draw-wire scene (no [wire] table)".into()))?;
+    let step = (w.sample_s * scene.rates.control_hz).round() as usize;
+    let mut sim = Sim::new(scene, model)?;
+    let mut rec = Recording::default();
+    sim.run(&mut rec)?;
+    Ok(cols
+        .iter()
+        .map(|c| {
+            let i = rec.index(c).expect("wire column");
+            rec.rows.iter().step_by(step).map(|r| r[i]).collect()
+        })
+        .collect())
+}
+
 /// An identification record at the sample instants.
 #[derive(Clone, Debug)]
 pub struct Record {
@@ -241,19 +264,11 @@ pub fn record(source: &SceneSource, sets: &[String]) -> Result<Record> {
             )))
         }
     };
-    let step = (w.sample_s * scene.rates.control_hz).round() as usize;
     let ts = w.sample_s;
-    let mut sim = Sim::new(&scene, model)?;
-    let mut rec = Recording::default();
-    sim.run(&mut rec)?;
-    let (iu, iy) = (
-        rec.index("wire_u").expect("wire column"),
-        rec.index("wire_sampled").expect("wire column"),
-    );
-    let rows: Vec<&Vec<f64>> = rec.rows.iter().step_by(step).collect();
+    let mut c = run_sampled(&scene, model, &["wire_u", "wire_sampled"])?;
     Ok(Record {
-        u: rows.iter().map(|r| r[iu]).collect(),
-        y: rows.iter().map(|r| r[iy]).collect(),
+        y: c.pop().expect("two columns"),
+        u: c.pop().expect("two columns"),
         ts,
         hold_kp,
         center_m,
@@ -384,22 +399,9 @@ fn p_step_error(source: &SceneSource, sets: &[String], kp: f64) -> Result<(Vec<f
         ],
     };
     scene.duration_s = 40.0;
-    let step = (w.sample_s * scene.rates.control_hz).round() as usize;
     let ts = w.sample_s;
-    let mut sim = Sim::new(&scene, model)?;
-    let mut rec = Recording::default();
-    sim.run(&mut rec)?;
-    let (iy, ir) = (
-        rec.index("wire_sampled").unwrap(),
-        rec.index("wire_reference").unwrap(),
-    );
-    let e = rec
-        .rows
-        .iter()
-        .step_by(step)
-        .map(|r| r[ir] - r[iy])
-        .collect();
-    Ok((e, ts))
+    let c = run_sampled(&scene, model, &["wire_reference", "wire_sampled"])?;
+    Ok((c[0].iter().zip(&c[1]).map(|(r, y)| r - y).collect(), ts))
 }
 
 /// Whether a P loop's error still oscillates without decay in the last quarter of the record:
@@ -469,22 +471,9 @@ pub fn zn_table(kcr: f64, tcr: f64) -> Vec<(&'static str, f64, f64, f64)> {
 /// Runs a wire scene's closed loop and returns (reference, reading) at the sample instants.
 pub fn closed_loop_record(source: &SceneSource, sets: &[String]) -> Result<(Vec<f64>, Vec<f64>)> {
     let (scene, model) = scene::load(source, sets)?;
-    let Some(w) = &scene.wire else {
-        return Err(Error::Input("not a draw-wire scene".into()));
-    };
-    let step = (w.sample_s * scene.rates.control_hz).round() as usize;
-    let mut sim = Sim::new(&scene, model)?;
-    let mut rec = Recording::default();
-    sim.run(&mut rec)?;
-    let (ir, iy) = (
-        rec.index("wire_reference").unwrap(),
-        rec.index("wire_sampled").unwrap(),
-    );
-    let rows: Vec<&Vec<f64>> = rec.rows.iter().step_by(step).collect();
-    Ok((
-        rows.iter().map(|r| r[ir]).collect(),
-        rows.iter().map(|r| r[iy]).collect(),
-    ))
+    let mut c = run_sampled(&scene, model, &["wire_reference", "wire_sampled"])?;
+    let y = c.pop().expect("two columns");
+    Ok((c.pop().expect("two columns"), y))
 }
 
 /// A wire loop's PID gains, for the ARX-model twin of a closed-loop scene.
