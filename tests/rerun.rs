@@ -138,20 +138,24 @@ fn tmp(name: &str) -> std::path::PathBuf {
     d
 }
 
+/// `boomlab run SCENE --out OUT ARGS…` from the repository root.
+fn run_cli(scene: &str, out: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(common::boomlab_bin())
+        .args(["run", scene, "--out", out.to_str().unwrap()])
+        .args(args)
+        .current_dir(common::repo())
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn run_saves_a_recording_beside_the_csv_and_it_decodes() {
     let out = tmp("default");
-    let o = Command::new(common::boomlab_bin())
-        .args([
-            "run",
-            "scenes/hiab_valve_steps.toml",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .args(["--set", "duration_s=0.6"])
-        .current_dir(common::repo())
-        .output()
-        .unwrap();
+    let o = run_cli(
+        "scenes/hiab_valve_steps.toml",
+        &out,
+        &["--set", "duration_s=0.6"],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let c = decode_file(&out.join("recording.rrd"));
     assert_eq!(c["plots/angle/lift"].1, 300);
@@ -163,18 +167,11 @@ fn run_saves_a_recording_beside_the_csv_and_it_decodes() {
 fn a_run_that_blows_up_still_leaves_a_valid_recording_up_to_the_error() {
     // A passive boom under 300 g swings beyond the physical bound on joint rates.
     let out = tmp("blowup");
-    let o = Command::new(common::boomlab_bin())
-        .args([
-            "run",
-            "scenes/hiab_passive_swing.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
-            "physics.gravity_m_s2=3000",
-        ])
-        .current_dir(common::repo())
-        .output()
-        .unwrap();
+    let o = run_cli(
+        "scenes/hiab_passive_swing.toml",
+        &out,
+        &["--set", "physics.gravity_m_s2=3000"],
+    );
     assert_eq!(
         o.status.code(),
         Some(1),

@@ -626,29 +626,28 @@ impl Streamer {
             )
             .map_err(rr_err)?;
         }
+        // A cylinder part along z from its frame's origin.
+        let tube = |len: f64, radius: f64, color: rerun::Color| {
+            rerun::Cylinders3D::from_lengths_and_radii([len as f32], [radius as f32])
+                .with_centers([[0.0, 0.0, 0.5 * len as f32]])
+                .with_colors([color])
+                .with_fill_mode(rerun::FillMode::Solid)
+        };
         for c in &sc.cylinders {
-            rec.log_static(
-                format!("{}/barrel", c.entity),
-                &rerun::Cylinders3D::from_lengths_and_radii(
-                    [c.barrel_len_m as f32],
-                    [c.barrel_radius_m as f32],
-                )
-                .with_centers([[0.0, 0.0, 0.5 * c.barrel_len_m as f32]])
-                .with_colors([rerun::Color::from_rgb(60, 60, 70)])
-                .with_fill_mode(rerun::FillMode::Solid),
-            )
-            .map_err(rr_err)?;
-            rec.log_static(
-                format!("{}/rod", c.entity),
-                &rerun::Cylinders3D::from_lengths_and_radii(
-                    [c.rod_len_m as f32],
-                    [c.rod_radius_m as f32],
-                )
-                .with_centers([[0.0, 0.0, 0.5 * c.rod_len_m as f32]])
-                .with_colors([rerun::Color::from_rgb(215, 215, 225)])
-                .with_fill_mode(rerun::FillMode::Solid),
-            )
-            .map_err(rr_err)?;
+            let barrel = tube(
+                c.barrel_len_m,
+                c.barrel_radius_m,
+                rerun::Color::from_rgb(60, 60, 70),
+            );
+            let rod = tube(
+                c.rod_len_m,
+                c.rod_radius_m,
+                rerun::Color::from_rgb(215, 215, 225),
+            );
+            rec.log_static(format!("{}/barrel", c.entity), &barrel)
+                .map_err(rr_err)?;
+            rec.log_static(format!("{}/rod", c.entity), &rod)
+                .map_err(rr_err)?;
         }
         if let Some(path) = &sc.path_w {
             rec.log_static(
