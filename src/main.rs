@@ -239,7 +239,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             );
             println!(
                 "{:<8} {:>10} {:>10} {:>12} {:>11} {:>11} {:>13}",
-                "joint", "q0 [rad]", "q_end", "|qd|max", "pA max MPa", "pB max MPa", "|F|max kN"
+                "joint", "q0 [rad|m]", "q_end", "|qd|max", "pA max MPa", "pB max MPa", "|F|max kN"
             );
             for (name, j) in &s.joints {
                 let mpa = |v: Option<f64>| {
@@ -834,10 +834,15 @@ fn print_identification(id: &boomlab::linear::sysid::Identification) {
         id.fit_percent
     );
     let worst = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    println!(
-        "residuals: |autocorrelation| max {:.3}, |cross-correlation with u| max {:.3}, 99 % bound {:.3}",
+    let flag = |v: f64| if v < id.bound_99 { "inside" } else { "OUTSIDE" };
+    let (ra, rc) = (
         worst(&id.residual_autocorr),
         worst(&id.residual_input_xcorr),
+    );
+    println!(
+        "residuals: |autocorrelation| max {ra:.3} ({}), |cross-correlation with u| max {rc:.3} ({}), 99 % bound {:.3}",
+        flag(ra),
+        flag(rc),
         id.bound_99
     );
 }

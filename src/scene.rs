@@ -818,15 +818,25 @@ impl Scene {
             })?;
             let stroke = model.joints[j].limits.map_or(f64::INFINITY, |l| l.1 - l.0);
             d.validate(stroke, self.hydraulics.supply_pressure_pa)?;
-            if !self
-                .sensors
-                .chips(model)
-                .iter()
-                .any(|c| c.name == d.accel_chip)
-            {
+            let chips = self.sensors.chips(model);
+            let Some(chip) = chips.iter().find(|c| c.name == d.accel_chip) else {
                 return Err(format!(
                     "field `drive.accel_chip`: no MEMS chip `{}` in sensors.mems",
                     d.accel_chip
+                ));
+            };
+            if !chip.axes.contains(&crate::sensors::Axis::Ax) {
+                return Err(format!(
+                    "field `drive.accel_chip`: chip `{}` has no `ax` axis (the one along the motion)",
+                    d.accel_chip
+                ));
+            }
+            let y0 = self.initial_positions(model)[j];
+            if y0 >= d.window[1] * d.set_point_m {
+                return Err(format!(
+                    "field `initial.positions.{}`: the move starts at {y0} m, past the start of the h_b window ({} m)",
+                    d.joint,
+                    d.window[1] * d.set_point_m
                 ));
             }
         }
@@ -845,7 +855,8 @@ impl Scene {
                     w.joint
                 ));
             }
-            w.validate(self.rates.control_hz)?;
+            let stroke = model.joints[j].limits.map_or(f64::INFINITY, |l| l.1 - l.0);
+            w.validate(self.rates.control_hz, self.duration_s, stroke)?;
         }
         if let Some(p) = &self.path {
             let boom = crate::control::kinematics::Boom2::from_model(model, &self.output.tip_frame)

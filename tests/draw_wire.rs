@@ -22,6 +22,7 @@ fn identified() -> sysid::Identification {
 
 #[test]
 fn arx_validation_fit_is_at_least_ninety_percent() {
+    // Rule (paper 001): the validation best fit of ARX(4,4,1) is at least 90 %.
     let id = identified();
     assert!(id.fit_percent >= 90.0, "fit {:.2} %", id.fit_percent);
     // The cylinder integrates the valve flow: A(1) ≈ 0 (a pole at z ≈ 1), B(1) > 0.
@@ -54,6 +55,8 @@ fn a_single_rod_cylinder_is_far_less_linear() {
 
 #[test]
 fn pid_step_has_no_steady_state_error_and_the_model_loop_agrees() {
+    // Rule: integral action removes a step's steady-state error; the ARX model in the same
+    // PID loop reproduces the drive (paper: 98 %).
     let id = identified();
     let lsb = 0.3 / 4096.0;
     for (scene, min_fit) in [
@@ -81,6 +84,8 @@ fn pid_step_has_no_steady_state_error_and_the_model_loop_agrees() {
 
 #[test]
 fn zn_gains_follow_table_one_and_the_model_predicts_the_drive_limit() {
+    // Rule: Table 1 (Kp 0.6 Kcr, Ti 0.5 Tcr, Td 0.12 Tcr) applied to the ultimate gain the
+    // model predicts for the drive.
     let o = Command::new(common::boomlab_bin())
         .args(["tune-zn", "--json"])
         .output()
@@ -104,6 +109,7 @@ fn zn_gains_follow_table_one_and_the_model_predicts_the_drive_limit() {
 
 #[test]
 fn a_constant_input_is_refused() {
+    // Rule: data that cannot identify a model give a clear error, exit 2.
     let o = Command::new(common::boomlab_bin())
         .args([
             "sysid",

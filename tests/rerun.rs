@@ -62,6 +62,7 @@ fn record_in_memory(scene: &str, sets: &[&str]) -> (Counts, usize, usize) {
 
 #[test]
 fn default_scene_recording_has_every_entity_once_per_tick() {
+    // Rule: one row per tick for each moving part and signal; static geometry sent once.
     // The default scene with a short path (the whole one takes 14 s).
     let (c, blueprint_chunks, ticks) = record_in_memory(
         "hiab_path_sfc_mems.toml",
@@ -150,6 +151,7 @@ fn run_cli(scene: &str, out: &std::path::Path, args: &[&str]) -> std::process::O
 
 #[test]
 fn run_saves_a_recording_beside_the_csv_and_it_decodes() {
+    // Rule: `boomlab run` writes DIR/recording.rrd by default, a complete file.
     let out = tmp("default");
     let o = run_cli(
         "scenes/hiab_valve_steps.toml",
@@ -165,6 +167,7 @@ fn run_saves_a_recording_beside_the_csv_and_it_decodes() {
 
 #[test]
 fn a_run_that_blows_up_still_leaves_a_valid_recording_up_to_the_error() {
+    // Rule: an error finalises the recording, with every tick computed and the error event.
     // A passive boom under 300 g swings beyond the physical bound on joint rates.
     let out = tmp("blowup");
     let o = run_cli(
@@ -190,6 +193,7 @@ fn a_run_that_blows_up_still_leaves_a_valid_recording_up_to_the_error() {
 
 #[test]
 fn unusable_sinks_are_named_and_the_csv_is_still_written() {
+    // Rule: a sink that cannot be used is one line naming it; the run's CSV and JSON remain.
     for (name, args, needle) in [
         ("spawn", vec!["--spawn"], "--spawn"),
         (
@@ -225,4 +229,19 @@ fn unusable_sinks_are_named_and_the_csv_is_still_written() {
         assert!(out.join("telemetry.csv").exists(), "{name}");
         assert!(out.join("summary.json").exists(), "{name}");
     }
+}
+
+#[test]
+fn the_linear_stand_records_its_controller_signals() {
+    // Rule: the drive's and the wire loop's signals are plotted, one row per tick.
+    let (c, _, ticks) = record_in_memory("linear_comp_u80_p9_on.toml", &["duration_s=0.5"]);
+    for e in [
+        "plots/drive/position",
+        "plots/drive/integrals",
+        "world/machine/rod_end",
+    ] {
+        assert_eq!(c.get(e).map(|v| v.1), Some(ticks), "{e}");
+    }
+    let (c, _, ticks) = record_in_memory("linear_wire_pid_step.toml", &["duration_s=0.5"]);
+    assert_eq!(c.get("plots/wire/position").map(|v| v.1), Some(ticks));
 }

@@ -127,10 +127,20 @@ fn lstsq(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
 pub fn fit(h_b: &[f64], u: &[f64], k: &[f64]) -> Option<Compensation> {
     let n = h_b.len();
     let u_ref = u.iter().sum::<f64>() / n as f64;
+    let lo = h_b.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = h_b.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let mut c = Compensation {
         c_a: vec![1.0, 0.0, 0.0, 0.0],
         c_u: [1.0, 0.0],
+        h_b_range: [lo, hi],
     };
+    // The regressions must be of full rank: distinct h_b levels and set points.
+    let rank = |m: &DMatrix<f64>| m.clone().svd(false, false).rank(1e-9 * m.norm());
+    if rank(&DMatrix::from_fn(n, 4, |i, j| h_b[i].powi(j as i32))) < 4
+        || rank(&DMatrix::from_fn(n, 2, |i, j| u[i].powi(j as i32))) < 2
+    {
+        return None;
+    }
     let va = DMatrix::from_fn(n, 4, |i, j| h_b[i].powi(j as i32));
     let vu = DMatrix::from_fn(n, 2, |i, j| u[i].powi(j as i32));
     for _ in 0..100 {
@@ -152,10 +162,30 @@ pub fn fit(h_b: &[f64], u: &[f64], k: &[f64]) -> Option<Compensation> {
 
 /// The whole procedure.
 pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Calibration> {
-    if opts.repeats == 0 || opts.pressures_pa.is_empty() || opts.set_points_m.is_empty() {
+    let distinct = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v.len()
+    };
+    // A cubic c_a needs four pressures (h_b levels), a linear c_u two set points.
+    if opts.repeats == 0 || distinct(&opts.pressures_pa) < 4 || distinct(&opts.set_points_m) < 2 {
         return Err(Error::Input(
-            "calibrate-compensation: needs at least one pressure, set point and repeat".into(),
+            "calibrate-compensation: needs at least 4 distinct pressures, 2 distinct set points and 1 repeat (a cubic c_a, a linear c_u)".into(),
         ));
+    }
+    {
+        let (scene, model) = scene::load(source, &opts.sets)?;
+        if let Some(d) = &scene.drive {
+            let j = model.joint_index(&d.joint).expect("validated");
+            let y0 = scene.initial_positions(&model)[j];
+            if y0.abs() > 1e-3 {
+                return Err(Error::Input(format!(
+                    "calibrate-compensation: field `initial.positions.{}`: the procedure starts homed at the retracted end (0), not at {y0} m",
+                    d.joint
+                )));
+            }
+        }
     }
     let mut moves = Vec::new();
     let (mut h_a, mut h_b) = (Vec::new(), Vec::new());
@@ -199,7 +229,7 @@ pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Cali
     let k: Vec<f64> = moves.iter().map(|m| m.set_point_m / m.final_m).collect();
     let coefficients = fit(&hb, &us, &k).ok_or_else(|| {
         Error::Input(
-            "calibrate-compensation: the moves cannot identify c_a and c_u (all h_b equal?)".into(),
+            "calibrate-compensation: the moves cannot identify c_a and c_u (fewer than 4 distinct h_b levels or 2 set points)".into(),
         )
     })?;
     let max_fit_error_m = moves
@@ -265,6 +295,10 @@ pub fn case_scene(
     coef.insert(
         "c_u".into(),
         toml::Value::Array(c.c_u.iter().map(|v| toml::Value::Float(*v)).collect()),
+    );
+    coef.insert(
+        "h_b_range".into(),
+        toml::Value::Array(c.h_b_range.iter().map(|v| toml::Value::Float(*v)).collect()),
     );
     drive.insert("coefficients".into(), toml::Value::Table(coef));
     doc.insert("drive".into(), toml::Value::Table(drive));

@@ -104,9 +104,18 @@ pub struct Compensation {
     pub c_a: Vec<f64>,
     /// c_u(u) = c_u[0] + c_u[1] u, u in m.
     pub c_u: [f64; 2],
+    /// The h_b range the calibration covered (m/s): the cubic is not used far outside it.
+    pub h_b_range: [f64; 2],
 }
 
 impl Compensation {
+    /// Whether h_b lies within the calibrated range widened by a quarter of its span.
+    pub fn covers(&self, h_b: f64) -> bool {
+        let [lo, hi] = self.h_b_range;
+        let margin = 0.25 * (hi - lo).abs();
+        h_b >= lo.min(hi) - margin && h_b <= lo.max(hi) + margin
+    }
+
     pub fn c_a(&self, h_b: f64) -> f64 {
         self.c_a.iter().rev().fold(0.0, |acc, c| acc * h_b + c)
     }
@@ -198,7 +207,13 @@ impl DriveScene {
             return Err("field `drive.coefficients`: compensation = true needs c_a and c_u (run `boomlab calibrate-compensation`)".into());
         }
         if let Some(c) = &self.coefficients {
-            if c.c_a.is_empty() || c.c_a.iter().chain(&c.c_u).any(|v| !v.is_finite()) {
+            if c.c_a.is_empty()
+                || c.c_a
+                    .iter()
+                    .chain(&c.c_u)
+                    .chain(&c.h_b_range)
+                    .any(|v| !v.is_finite())
+            {
                 return Err(
                     "field `drive.coefficients`: c_a and c_u must be finite, c_a not empty".into(),
                 );
@@ -213,12 +228,34 @@ impl DriveScene {
             ("dead_volume_a_m3", m.dead_volume_a_m3),
             ("dead_volume_b_m3", m.dead_volume_b_m3),
             ("nominal_supply_pa", m.nominal_supply_pa),
+            ("flow_gain_m3_s", m.flow_gain_m3_s.unwrap_or(1.0)),
         ] {
             if !finite_pos(v) {
                 return Err(format!(
                     "field `drive.model.{name}`: must be positive, got {v}"
                 ));
             }
+        }
+        if !(m.viscous_n_s_m.is_finite() && m.viscous_n_s_m >= 0.0) {
+            return Err(format!(
+                "field `drive.model.viscous_n_s_m`: must be finite and ≥ 0, got {}",
+                m.viscous_n_s_m
+            ));
+        }
+        if (m.stroke_m - stroke_m).abs() > 1e-3 {
+            return Err(format!(
+                "field `drive.model.stroke_m`: {} m differs from the machine's stroke {stroke_m} m",
+                m.stroke_m
+            ));
+        }
+        if !(self.pid.proportional_band > 0.0 && self.pid.proportional_band.is_finite()) {
+            return Err(format!(
+                "field `drive.pid.proportional_band`: must be positive, got {}",
+                self.pid.proportional_band
+            ));
+        }
+        if self.pid.kp == Some(0.0) {
+            return Err("field `drive.pid.kp`: must be positive".into());
         }
         if !(m.rod_m > 0.0 && m.rod_m < m.bore_m) {
             return Err(format!(
@@ -294,7 +331,9 @@ impl DriveModel {
     }
 
     /// One step of h with the command held: the trapezoidal rule
-    /// x⁺ = x + h/2 (f(x) + f(x⁺)), solved exactly since the model is linear over the step.
+    /// x⁺ = x + h/2 (f(x) + f(x⁺)), solved as one linear system with the chamber volumes
+    /// frozen at the start of the step (linearly implicit; the volumes change by < 0.1 % per
+    /// 1 ms step).
     pub fn step(&mut self, u: f64, h: f64) {
         let (j, b) = self.linear();
         let i = Matrix4::identity();
@@ -361,15 +400,23 @@ impl Rybarczyk {
     }
 
     /// One control tick at time t: the rod accelerometer's reading (m/s², along the motion)
-    /// and the reference sensor's (m, only logged). Returns the valve command.
-    pub fn update(&mut self, t_s: f64, accel_raw: f64, ref_position_m: f64, dt: f64) -> f64 {
+    /// and the reference sensor's (m, only logged). Returns the valve command, or why the
+    /// compensation cannot be applied (h_b outside what the calibration covered, or a
+    /// corrected set point outside the stroke).
+    pub fn update(
+        &mut self,
+        t_s: f64,
+        accel_raw: f64,
+        ref_position_m: f64,
+        dt: f64,
+    ) -> Result<f64, String> {
         self.ref_position_m = ref_position_m;
         if t_s < self.scene.start_s {
             self.offset_sum += accel_raw;
             self.offset_n += 1;
             self.accel = 0.0;
             self.u = 0.0;
-            return 0.0;
+            return Ok(0.0);
         }
         let offset = if self.offset_n > 0 {
             self.offset_sum / self.offset_n as f64
@@ -396,7 +443,20 @@ impl Rybarczyk {
         if self.phase == 1 && y_m > w[2] * u_set {
             self.phase = 2;
             if let (true, Some(c)) = (self.scene.compensation, &self.scene.coefficients) {
-                self.set_point_m = c.c_a(self.h_b) * c.c_u(u_set) * u_set;
+                if !c.covers(self.h_b) {
+                    return Err(format!(
+                        "drive: h_b = {:.4} m/s lies outside the calibrated range [{:.4}, {:.4}] m/s; recalibrate (`boomlab calibrate-compensation`) for this pressure, set point and start",
+                        self.h_b, c.h_b_range[0], c.h_b_range[1]
+                    ));
+                }
+                let x = c.c_a(self.h_b) * c.c_u(u_set) * u_set;
+                if !(x > 0.0 && x < self.scene.model.stroke_m) {
+                    return Err(format!(
+                        "drive: the corrected set point x = {x:.4} m lies outside the stroke (0, {}) m",
+                        self.scene.model.stroke_m
+                    ));
+                }
+                self.set_point_m = x;
             }
         }
         let e = self.set_point_m - y_m;
@@ -412,7 +472,7 @@ impl Rybarczyk {
         }
         self.model.step(u, dt);
         self.u = u;
-        u
+        Ok(u)
     }
 
     pub fn fill_row(&self, row: &mut Vec<f64>) {
@@ -435,8 +495,8 @@ mod tests {
 
     #[test]
     fn model_reaches_the_flow_balance_speed_and_holds_oil_continuity() {
-        // Rule: with the valve at u the model extends at v = K u / A (eq. 11 balanced), and
-        // the trapezoidal step keeps the position the integral of the velocity.
+        // Rule: with the valve at u the model extends at v = K u / A (eq. 11 balanced) and its
+        // position advances by that speed.
         let p = DriveModelParams::default();
         let k = 4e-4;
         let mut m = DriveModel::new(p.clone(), k, 0.05);
@@ -446,15 +506,24 @@ mod tests {
         let a = std::f64::consts::FRAC_PI_4 * p.bore_m * p.bore_m;
         let v = k * 0.5 / a;
         assert!((m.x[1] - v).abs() < 1e-3 * v, "v {} vs {v}", m.x[1]);
+        let y0 = m.x[0];
+        for _ in 0..100 {
+            m.step(0.5, 1e-3);
+        }
+        assert!(
+            (m.x[0] - y0 - 0.1 * v).abs() < 1e-3 * 0.1 * v,
+            "{}",
+            m.x[0] - y0
+        );
     }
 
     #[test]
     fn pid_brings_the_model_to_the_set_point() {
-        // Rule: the loop on the model settles at u (integral action, no load).
+        // Rule: the P loop on the model (an integrator, no load) settles at u without error.
         let scene: DriveScene = toml::from_str("set_point_m = 0.08").unwrap();
         let mut c = Rybarczyk::new(scene, 4e-4, 0.0);
         for k in 0..3000 {
-            c.update(k as f64 * 1e-3, 0.0, 0.0, 1e-3);
+            c.update(k as f64 * 1e-3, 0.0, 0.0, 1e-3).unwrap();
         }
         assert!((c.model.x[0] - 0.08).abs() < 1e-4, "{}", c.model.x[0]);
     }

@@ -277,8 +277,9 @@ pub fn record(source: &SceneSource, sets: &[String]) -> Result<Record> {
 
 /// ARX(na, nb, nk) on the first half of the record, validated on the second: the model
 /// simulated in the record's own experiment, its output (not the drive's) closing the weak
-/// hold loop, from the measured excitation. (An integrating plant cannot be validated by
-/// feeding the measured total command open loop: any gain error integrates.)
+/// hold loop, from the measured excitation. (Fed the measured total command open loop, an
+/// integrating model drifts wherever its gain differs from the drive's: on the symmetric
+/// drive that still gives 99.9 %, on the single-rod one −209 %.)
 pub fn identify(rec: &Record, na: usize, nb: usize, nk: usize) -> Result<Identification> {
     let (u, y, ts) = (&rec.u, &rec.y, rec.ts);
     let n = y.len();

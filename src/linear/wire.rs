@@ -123,13 +123,41 @@ fn default_sample() -> f64 {
 }
 
 impl WireScene {
-    pub fn validate(&self, control_hz: f64) -> Result<(), String> {
+    /// Checks the loop against the control rate, the run's length and the joint's stroke.
+    pub fn validate(&self, control_hz: f64, duration_s: f64, stroke_m: f64) -> Result<(), String> {
         let ticks = self.sample_s * control_hz;
-        if !(self.sample_s > 0.0 && (ticks - ticks.round()).abs() < 1e-9 && ticks >= 1.0) {
+        if !(self.sample_s > 0.0
+            && self.sample_s <= duration_s
+            && (ticks - ticks.round()).abs() < 1e-9
+            && ticks >= 1.0)
+        {
             return Err(format!(
-                "field `wire.sample_s`: {} s is not a whole number of control ticks",
+                "field `wire.sample_s`: {} s is not a whole number of control ticks within the run",
                 self.sample_s
             ));
+        }
+        // Positions the loop aims at must lie in the stroke and the sensor's range.
+        let top = stroke_m.min(self.sensor.range_m);
+        let inside = |v: f64| (0.0..=top).contains(&v);
+        match &self.control {
+            WireControl::Multisine { center_m, .. } if !inside(*center_m) => {
+                return Err(format!(
+                    "field `wire.control.center_m`: {center_m} m is outside [0, {top}] m"
+                ));
+            }
+            WireControl::Pid { reference, .. } | WireControl::P { reference, .. } => {
+                let n = (duration_s * control_hz).round() as usize;
+                if let Some(k) = (0..=n).find(|&k| {
+                    let t = k as f64 / control_hz;
+                    !inside(reference.iter().map(|s| s.value(t)).sum())
+                }) {
+                    return Err(format!(
+                        "field `wire.control.reference`: at t = {:.3} s it leaves [0, {top}] m (the stroke and the sensor's range)",
+                        k as f64 / control_hz
+                    ));
+                }
+            }
+            _ => {}
         }
         let s = &self.sensor;
         if !(s.range_m > 0.0 && s.natural_hz > 0.0 && s.damping > 0.0 && s.adc_bits >= 1) {

@@ -741,7 +741,15 @@ impl Sim {
             let accel = self.sensors.as_ref().map_or(0.0, |s| s.measured[*chip][0]);
             let res = d.scene.reference_resolution_m;
             let reference = (self.q[j] / res).round() * res;
-            let u = d.update(self.t_s, accel, reference, dt);
+            let u = d
+                .update(self.t_s, accel, reference, dt)
+                .map_err(|msg| Error::Numerical { t_s: self.t_s, msg })?;
+            if !u.is_finite() {
+                return Err(Error::Numerical {
+                    t_s: self.t_s,
+                    msg: "drive: the controller's valve command is not finite".into(),
+                });
+            }
             for (k, a) in self.actuators.iter().enumerate() {
                 if a.joint == j {
                     cmd[k] = u;
@@ -752,6 +760,12 @@ impl Sim {
             let j = *j;
             w.sensor.update(self.q[j], self.qd[j], self.qdd[j]);
             let u = w.update(self.t_s);
+            if !u.is_finite() {
+                return Err(Error::Numerical {
+                    t_s: self.t_s,
+                    msg: "wire: the loop's valve command is not finite".into(),
+                });
+            }
             for (k, a) in self.actuators.iter().enumerate() {
                 if a.joint == j {
                     cmd[k] = u;

@@ -86,11 +86,16 @@ pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>,
     let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
     if let Some(path) = &opts.save {
         // Create the file here so that an unwritable path is an error that names it.
-        let created = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .map_or(Ok(()), std::fs::create_dir_all)
-            .and_then(|_| std::fs::File::create(path).map(drop));
+        let parent = path.parent().filter(|d| !d.as_os_str().is_empty());
+        let created = match parent {
+            Some(d) if d.exists() && !d.is_dir() => Err(std::io::Error::other(format!(
+                "{} is not a directory",
+                d.display()
+            ))),
+            Some(d) => std::fs::create_dir_all(d),
+            None => Ok(()),
+        }
+        .and_then(|_| std::fs::File::create(path).map(drop));
         match created
             .map_err(|e| e.to_string())
             .and_then(|_| FileSink::new(path).map_err(|e| e.to_string()))
@@ -517,15 +522,26 @@ impl Streamer {
                 .with_contents([format!("+ {path}/**")])
                 .into()
         };
+        // The second main plot is what the run is about: e_c on a path, the drive's
+        // positions on the linear stand, the wire loop's on the draw-wire scenes.
+        let has = |c: &str| self.columns.iter().any(|x| x == c);
+        let second = if has("drive_y_model") {
+            plot("linear drive positions (m)", "/plots/drive/position")
+        } else if has("wire_reading") {
+            plot("draw-wire loop (m)", "/plots/wire/position")
+        } else {
+            plot("tracking error e_c (m)", "/plots/e_c")
+        };
         let main = Vertical::new([
-            plot("joint angles (rad)", "/plots/angle"),
-            plot("tracking error e_c (m)", "/plots/e_c"),
+            plot("joint positions (rad, m)", "/plots/angle"),
+            second,
             plot("valve command and spool", "/plots/valve"),
             plot("chamber pressures (MPa)", "/plots/pressure"),
         ]);
         let more = Tabs::new([
-            plot("angular rate (rad/s)", "/plots/rate"),
-            plot("angular acceleration (rad/s²)", "/plots/accel"),
+            plot("tracking error e_c (m)", "/plots/e_c"),
+            plot("joint rates (rad/s, m/s)", "/plots/rate"),
+            plot("joint accelerations (rad/s², m/s²)", "/plots/accel"),
             plot("cylinder forces (kN)", "/plots/force"),
             plot("cylinder length and rate (m, m/s)", "/plots/cylinder"),
             plot("tip (m)", "/plots/tip"),
