@@ -132,7 +132,7 @@ impl WireScene {
             && ticks >= 1.0)
         {
             return Err(format!(
-                "field `wire.sample_s`: {} s is not a whole number of control ticks within the run",
+                "field `wire.sample_s`: {:?} s is not a whole number of control ticks within the run",
                 self.sample_s
             ));
         }
