@@ -539,7 +539,6 @@ impl Streamer {
             plot("chamber pressures (MPa)", "/plots/pressure"),
         ]);
         let more = Tabs::new([
-            plot("tracking error e_c (m)", "/plots/e_c"),
             plot("joint rates (rad/s, m/s)", "/plots/rate"),
             plot("joint accelerations (rad/s², m/s²)", "/plots/accel"),
             plot("cylinder forces (kN)", "/plots/force"),
