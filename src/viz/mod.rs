@@ -107,10 +107,23 @@ pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>,
             )),
         }
     }
-    let mut grpc_url = opts.connect.clone();
+    // (flag that names the request in messages, URL)
+    let mut urls: Vec<(String, String)> = Vec::new();
+    if let Some(url) = &opts.connect {
+        urls.push((format!("--connect {url}"), url.clone()));
+    }
     if opts.spawn {
-        match rerun::spawn(&rerun::SpawnOptions::default()) {
-            Ok(_) => grpc_url = Some(grpc_url.unwrap_or_else(|| DEFAULT_URL.to_string())),
+        // Wait until the new viewer listens (up to ~30 s), so that the check below is fair.
+        let spawn_opts = rerun::SpawnOptions {
+            wait_for_bind: true,
+            ..Default::default()
+        };
+        match rerun::spawn(&spawn_opts) {
+            Ok(_) => {
+                if !urls.iter().any(|(_, u)| u == DEFAULT_URL) {
+                    urls.push(("--spawn".into(), DEFAULT_URL.to_string()));
+                }
+            }
             Err(e) => {
                 let why = match e {
                     rerun::SpawnError::ExecutableNotFoundInPath { .. }
@@ -126,7 +139,7 @@ pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>,
             }
         }
     }
-    if let Some(url) = grpc_url {
+    for (flag, url) in urls {
         let reachable = url_host_port(&url).and_then(|hp| {
             use std::net::ToSocketAddrs;
             let addr = hp.to_socket_addrs().ok()?.next()?;
@@ -135,9 +148,9 @@ pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>,
         match (reachable, url.parse::<rerun::external::re_uri::ProxyUri>()) {
             (Some(_), Ok(uri)) => sinks.push(Box::new(GrpcSink::new(uri))),
             (None, _) => warnings.push(format!(
-                "--connect {url}: no Rerun viewer is listening there; not streaming"
+                "{flag}: no Rerun viewer is listening at {url}; not streaming"
             )),
-            (_, Err(e)) => warnings.push(format!("--connect {url}: not a viewer URL ({e})")),
+            (_, Err(e)) => warnings.push(format!("{flag}: {url} is not a viewer URL ({e})")),
         }
     }
     if sinks.is_empty() {
