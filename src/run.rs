@@ -82,6 +82,7 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     let wall = start.elapsed().as_secs_f64();
     let sim_time = sim.t_s;
     let e_c = Summary::e_c_from(&recording);
+    let drive = sim.drive.as_ref().map(|(d, _)| d);
     let summary = Summary {
         scene: scene.name.clone(),
         seed: scene.seed,
@@ -116,17 +117,11 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
             })
             .unwrap_or_default(),
         joints: Summary::joints_from(&recording, &joints),
-        final_error_m: sim
-            .drive
-            .as_ref()
-            .map(|(d, _)| d.ref_position_m - d.scene.set_point_m),
-        compensation: sim
-            .drive
-            .as_ref()
-            .map(|(d, _)| if d.scene.compensation { "on" } else { "off" }.to_string()),
-        h_a_m_s: sim.drive.as_ref().map(|(d, _)| d.h_a),
-        h_b_m_s: sim.drive.as_ref().map(|(d, _)| d.h_b),
-        corrected_set_point_m: sim.drive.as_ref().map(|(d, _)| d.set_point_m),
+        final_error_m: drive.map(|d| d.ref_position_m - d.scene.set_point_m),
+        compensation: drive.map(|d| if d.scene.compensation { "on" } else { "off" }.into()),
+        h_a_m_s: drive.map(|d| d.h_a),
+        h_b_m_s: drive.map(|d| d.h_b),
+        corrected_set_point_m: drive.map(|d| d.set_point_m),
     };
     recording.write_csv(&out_dir.join("telemetry.csv"))?;
     if let Some(sensors) = &recording.sensors {

@@ -361,6 +361,8 @@ pub const COLUMNS: [&str; 8] = [
 #[derive(Clone, Debug)]
 pub struct Rybarczyk {
     pub scene: DriveScene,
+    /// Index of the driven joint in the machine model.
+    pub joint: usize,
     pub model: DriveModel,
     /// Current set point of the model (m): u, then c_a c_u u.
     pub set_point_m: f64,
@@ -380,9 +382,10 @@ pub struct Rybarczyk {
 }
 
 impl Rybarczyk {
-    pub fn new(scene: DriveScene, flow_gain_m3_s: f64, y0: f64) -> Self {
+    pub fn new(scene: DriveScene, flow_gain_m3_s: f64, joint: usize, y0: f64) -> Self {
         let model = DriveModel::new(scene.model.clone(), flow_gain_m3_s, y0);
         Rybarczyk {
+            joint,
             set_point_m: scene.set_point_m,
             model,
             h_a: 0.0,
@@ -521,7 +524,7 @@ mod tests {
     fn pid_brings_the_model_to_the_set_point() {
         // Rule: the P loop on the model (an integrator, no load) settles at u without error.
         let scene: DriveScene = toml::from_str("set_point_m = 0.08").unwrap();
-        let mut c = Rybarczyk::new(scene, 4e-4, 0.0);
+        let mut c = Rybarczyk::new(scene, 4e-4, 0, 0.0);
         for k in 0..3000 {
             c.update(k as f64 * 1e-3, 0.0, 0.0, 1e-3).unwrap();
         }

@@ -321,7 +321,10 @@ impl Sim {
                 .as_ref()
                 .and_then(|s| s.chips.iter().position(|c| c.spec.name == d.accel_chip))
                 .expect("validated chip");
-            sim.drive = Some((crate::linear::Rybarczyk::new(d.clone(), k, sim.q[j]), chip));
+            sim.drive = Some((
+                crate::linear::Rybarczyk::new(d.clone(), k, j, sim.q[j]),
+                chip,
+            ));
         }
         if let Some(w) = &scene.wire {
             let j = sim.model.joint_index(&w.joint).expect("validated");
@@ -735,35 +738,29 @@ impl Sim {
                 cmd[k] = self.u_joint[a.joint];
             }
         }
+        // The linear stand's loops (at most one of them) command one joint's valve.
+        let mut joint_cmd: Option<(usize, f64, &str)> = None;
         if let Some((d, chip)) = &mut self.drive {
             let dt = 1.0 / self.scene.rates.control_hz;
-            let j = self.model.joint_index(&d.scene.joint).expect("validated");
+            let j = d.joint;
             let accel = self.sensors.as_ref().map_or(0.0, |s| s.measured[*chip][0]);
             let res = d.scene.reference_resolution_m;
             let reference = (self.q[j] / res).round() * res;
             let u = d
                 .update(self.t_s, accel, reference, dt)
                 .map_err(|msg| Error::Numerical { t_s: self.t_s, msg })?;
-            if !u.is_finite() {
-                return Err(Error::Numerical {
-                    t_s: self.t_s,
-                    msg: "drive: the controller's valve command is not finite".into(),
-                });
-            }
-            for (k, a) in self.actuators.iter().enumerate() {
-                if a.joint == j {
-                    cmd[k] = u;
-                }
-            }
+            joint_cmd = Some((j, u, "drive: the controller's"));
         }
         if let Some((w, j)) = &mut self.wire {
             let j = *j;
             w.sensor.update(self.q[j], self.qd[j], self.qdd[j]);
-            let u = w.update(self.t_s);
+            joint_cmd = Some((j, w.update(self.t_s), "wire: the loop's"));
+        }
+        if let Some((j, u, who)) = joint_cmd {
             if !u.is_finite() {
                 return Err(Error::Numerical {
                     t_s: self.t_s,
-                    msg: "wire: the loop's valve command is not finite".into(),
+                    msg: format!("{who} valve command is not finite"),
                 });
             }
             for (k, a) in self.actuators.iter().enumerate() {
