@@ -476,17 +476,8 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 Error::Input("tune-zn: the ARX model has no finite ultimate gain".into())
             })?;
             let (k_d, t_d) = sysid::ultimate_on_drive(&src, &sets, k_m)?;
-            let rows = |k: f64, t: f64| -> Vec<serde_json::Value> {
-                sysid::zn_table(k, t)
-                    .into_iter()
-                    .map(|(name, kp, ti, td)| {
-                        let ki = if ti.is_nan() { 0.0 } else { kp / ti };
-                        let kd = if td.is_nan() { 0.0 } else { kp * td };
-                        serde_json::json!({"controller": name, "kp": kp, "ti_s": if ti.is_nan() { None } else { Some(ti) }, "td_s": if td.is_nan() { None } else { Some(td) }, "ki": ki, "kd": kd})
-                    })
-                    .collect()
-            };
-            // The shipped closed loops (the drive's PID row) on the drive and on the model.
+            // The shipped closed loops (the model's PID row, adjusted) on the drive and on the
+            // model.
             let mut agreement = serde_json::Map::new();
             for name in ["step", "sine"] {
                 let cl = SceneSource::builtin(&format!("linear_wire_pid_{name}.toml"))
@@ -501,8 +492,8 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 );
             }
             let v = serde_json::json!({
-                "model": {"kcr": k_m, "tcr_s": t_m, "gains": rows(k_m, t_m)},
-                "drive": {"kcr": k_d, "tcr_s": t_d, "gains": rows(k_d, t_d)},
+                "model": {"kcr": k_m, "tcr_s": t_m, "gains": sysid::zn_table(k_m, t_m)},
+                "drive": {"kcr": k_d, "tcr_s": t_d, "gains": sysid::zn_table(k_d, t_d)},
                 "fit_percent": id.fit_percent,
                 "closed_loop": agreement,
             });
@@ -532,11 +523,11 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                         "  {:<4} {:>10} {:>10} {:>10} {:>10} {:>10}",
                         "", "Kp", "Ti s", "Td s", "Ki", "Kd"
                     );
-                    for (name, kp, ti, td) in sysid::zn_table(k, t) {
-                        let ki = if ti.is_nan() { 0.0 } else { kp / ti };
-                        let kd = if td.is_nan() { 0.0 } else { kp * td };
+                    for g in sysid::zn_table(k, t) {
+                        let (ti, td) = (g.ti_s.unwrap_or(f64::NAN), g.td_s.unwrap_or(f64::NAN));
                         println!(
-                            "  {name:<4} {kp:>10.4} {ti:>10.4} {td:>10.4} {ki:>10.4} {kd:>10.4}"
+                            "  {:<4} {:>10.4} {ti:>10.4} {td:>10.4} {:>10.4} {:>10.4}",
+                            g.controller, g.kp, g.ki, g.kd
                         );
                     }
                 }

@@ -459,13 +459,32 @@ pub fn ultimate_on_drive(source: &SceneSource, sets: &[String], guess: f64) -> R
     Ok((hi, period))
 }
 
-/// Table 1 of the paper (its printed constants): (name, Kp, Ti, Td) with Ti, Td in s (NaN: none).
-pub fn zn_table(kcr: f64, tcr: f64) -> Vec<(&'static str, f64, f64, f64)> {
+/// One row of Table 1: the gains of a controller type (Ki = Kp/Ti, Kd = Kp·Td; 0 without).
+#[derive(Clone, Debug, Serialize)]
+pub struct ZnGains {
+    pub controller: &'static str,
+    pub kp: f64,
+    pub ti_s: Option<f64>,
+    pub td_s: Option<f64>,
+    pub ki: f64,
+    pub kd: f64,
+}
+
+/// Table 1 of the paper (its printed constants) for an ultimate gain and period.
+pub fn zn_table(kcr: f64, tcr: f64) -> Vec<ZnGains> {
+    let row = |controller, kp: f64, ti_s: Option<f64>, td_s: Option<f64>| ZnGains {
+        controller,
+        kp,
+        ti_s,
+        td_s,
+        ki: ti_s.map_or(0.0, |ti| kp / ti),
+        kd: td_s.map_or(0.0, |td| kp * td),
+    };
     vec![
-        ("P", 0.5 * kcr, f64::NAN, f64::NAN),
-        ("PI", 0.45 * kcr, 0.85 * tcr, f64::NAN),
-        ("PD", 0.8 * kcr, f64::NAN, 0.12 * tcr),
-        ("PID", 0.6 * kcr, 0.5 * tcr, 0.12 * tcr),
+        row("P", 0.5 * kcr, None, None),
+        row("PI", 0.45 * kcr, Some(0.85 * tcr), None),
+        row("PD", 0.8 * kcr, None, Some(0.12 * tcr)),
+        row("PID", 0.6 * kcr, Some(0.5 * tcr), Some(0.12 * tcr)),
     ]
 }
 
