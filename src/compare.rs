@@ -20,6 +20,8 @@ pub struct CompareRow {
     pub e_c_rms_m: f64,
     /// RMS of the valve-command rate over both joints (1/s).
     pub u_rate_rms: f64,
+    /// The larger of the joints' valve-command [`chatter`] (the stability test's measure).
+    pub u_chatter: f64,
     /// Fraction of ticks with a saturated command.
     #[serde(skip)]
     pub saturated_fraction: f64,
@@ -28,27 +30,63 @@ pub struct CompareRow {
     pub predicted_damping: Vec<f64>,
 }
 
+/// Valve-command chatter above which a loop counts as oscillating (a fraction of full command).
+///
+/// A P loop tracking the default path has 3e-4; the sensor noise that passes into a state-feedback
+/// command (Ka times the acceleration noise after the GMA filter and dead zone, Kp times the
+/// angle noise) stays below 1e-3; the 9–12 Hz oscillations that state feedback with too much Ka
+/// starts while the boom moves give 0.03 to 0.7.
+pub const CHATTER_LIMIT: f64 = 0.01;
+
+/// The chatter of a valve-command series sampled at `rate_hz`: the largest RMS, over 0.5 s
+/// windows stepped by 0.1 s, of the command less its centred 0.1 s moving average. The moving
+/// average keeps what a path or a step asks for (below ≈5 Hz); what is left is oscillation and
+/// noise. 0 for a series shorter than one window.
+pub fn chatter(u: &[f64], rate_hz: f64) -> f64 {
+    let half = ((0.05 * rate_hz).round() as usize).max(1);
+    let win = ((0.5 * rate_hz).round() as usize).max(1);
+    let step = ((0.1 * rate_hz).round() as usize).max(1);
+    if u.len() < win {
+        return 0.0;
+    }
+    let mut cum = Vec::with_capacity(u.len() + 1);
+    cum.push(0.0);
+    for v in u {
+        cum.push(cum.last().unwrap() + v);
+    }
+    let mut sq = Vec::with_capacity(u.len() + 1);
+    sq.push(0.0);
+    for (i, v) in u.iter().enumerate() {
+        let (a, b) = (i.saturating_sub(half), (i + half + 1).min(u.len()));
+        let hp = v - (cum[b] - cum[a]) / (b - a) as f64;
+        sq.push(sq.last().unwrap() + hp * hp);
+    }
+    (0..=u.len() - win)
+        .step_by(step)
+        .map(|i| ((sq[i + win] - sq[i]) / win as f64).sqrt())
+        .fold(0.0, f64::max)
+}
+
 /// One path run with `sets` over the base scene: the recording, the finished simulation,
-/// whether the loop stayed stable (ran to the end without a blow-up, at rest within 0.02 rad/s
-/// in its last second, saturated less than 1 % of the time) and the saturated fraction.
+/// whether the loop stayed stable (ran to the end without a blow-up, every valve command's
+/// [`chatter`] below [`CHATTER_LIMIT`], at rest within 0.02 rad/s in its last second, saturated
+/// less than 1 % of the time) and the saturated fraction.
 pub fn path_run(source: &SceneSource, sets: &[String]) -> Result<(Recording, Sim, bool, f64)> {
     let (sc, model) = scene::load(source, sets)?;
     let mut sim = Sim::new(&sc, model)?;
     let mut rec = Recording::default();
     let ok = sim.run(&mut rec).is_ok();
-    let (mut sat, mut settled) = (0usize, true);
+    let (mut sat, mut settled, mut quiet) = (0usize, true, true);
     let tail = sc.rates.control_hz as usize;
     for a in &sim.actuators {
-        sat += rec
-            .column(&format!("{}_u", a.name))
-            .iter()
-            .filter(|v| v.abs() >= 0.999)
-            .count();
+        let u = rec.column(&format!("{}_u", a.name));
+        sat += u.iter().filter(|v| v.abs() >= 0.999).count();
+        quiet &= chatter(&u, sc.rates.control_hz) < CHATTER_LIMIT;
         let qd = rec.column(&format!("{}_qd", a.name));
         settled &= qd.len() > tail && qd[qd.len() - tail..].iter().all(|v| v.abs() < 0.02);
     }
     let frac = sat as f64 / (rec.rows.len().max(1) * sim.actuators.len().max(1)) as f64;
-    Ok((rec, sim, ok && settled && frac < 0.01, frac))
+    Ok((rec, sim, ok && quiet && settled && frac < 0.01, frac))
 }
 
 /// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`).
@@ -74,9 +112,10 @@ pub fn compare(
                 .unwrap_or_default();
             let (e_max, e_rms) = Summary::e_c_from(&rec);
             let dt = 1.0 / sim.scene.rates.control_hz;
-            let (mut sum, mut n) = (0.0, 0usize);
+            let (mut sum, mut n, mut u_chatter) = (0.0, 0usize, 0.0f64);
             for a in &sim.actuators {
                 let u = rec.column(&format!("{}_u", a.name));
+                u_chatter = u_chatter.max(chatter(&u, sim.scene.rates.control_hz));
                 for w in u.windows(2) {
                     sum += ((w[1] - w[0]) / dt).powi(2);
                     n += 1;
@@ -99,10 +138,39 @@ pub fn compare(
                 e_c_max_m: e_max.unwrap_or(f64::NAN),
                 e_c_rms_m: e_rms.unwrap_or(f64::NAN),
                 u_rate_rms: (sum / n.max(1) as f64).sqrt(),
+                u_chatter,
                 saturated_fraction,
                 predicted_damping,
             });
         }
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Rule: chatter keeps what a path asks for and measures what oscillates: a path-like command
+    // (a rest-to-rest quintic of 0.3 over 3.25 s) scores below 1e-4, a 10 Hz sine of amplitude
+    // 0.02 riding on it scores its RMS 0.0141 within 5 % (the 0.1 s average cancels one period).
+    #[test]
+    fn chatter_separates_oscillation_from_the_commanded_motion() {
+        let rate = 500.0;
+        let path: Vec<f64> = (0..(5.0 * rate) as usize)
+            .map(|k| {
+                let t = k as f64 / rate;
+                0.3 * crate::control::quintic(((t - 0.5) / 3.25).clamp(0.0, 1.0)).0
+            })
+            .collect();
+        assert!(chatter(&path, rate) < 1e-4, "{}", chatter(&path, rate));
+        let shaken: Vec<f64> = path
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + 0.02 * (std::f64::consts::TAU * 10.0 * k as f64 / rate).sin())
+            .collect();
+        let c = chatter(&shaken, rate);
+        assert!((c / (0.02 / 2f64.sqrt()) - 1.0).abs() < 0.05, "{c}");
+        assert_eq!(chatter(&shaken[..100], rate), 0.0);
+    }
 }

@@ -665,7 +665,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             }
             println!("The default path, {gains} gains (damping: eq. 14 with the identified Table I; open loop δ_n {:.3} / {:.3})", table_i[0].delta_n, table_i[1].delta_n);
             println!(
-                "{:<4} {:<8} {:>15} {:>17} {:>7} {:>10} {:>10} {:>10} {:>15}",
+                "{:<4} {:<8} {:>15} {:>17} {:>7} {:>10} {:>10} {:>10} {:>9} {:>15}",
                 "ctrl",
                 "feedback",
                 "Kp lift/tilt",
@@ -674,12 +674,13 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 "e_c max m",
                 "e_c rms m",
                 "u rate rms",
+                "u chatter",
                 "damping l/t"
             );
             for r in &rows {
                 println!(
-                    "{:<4} {:<8} {:>7.3}/{:<7.3} {:>8.4}/{:<8.4} {:>7} {:>10.4} {:>10.4} {:>10.3} {:>7.3}/{:<7.3}",
-                    r.controller, r.feedback, r.kp[0], r.kp[1], r.ka[0], r.ka[1], r.stable, r.e_c_max_m, r.e_c_rms_m, r.u_rate_rms, r.predicted_damping[0], r.predicted_damping[1]
+                    "{:<4} {:<8} {:>7.3}/{:<7.3} {:>8.4}/{:<8.4} {:>7} {:>10.4} {:>10.4} {:>10.3} {:>9.4} {:>7.3}/{:<7.3}",
+                    r.controller, r.feedback, r.kp[0], r.kp[1], r.ka[0], r.ka[1], r.stable, r.e_c_max_m, r.e_c_rms_m, r.u_rate_rms, r.u_chatter, r.predicted_damping[0], r.predicted_damping[1]
                 );
             }
             let find = |c: &str, f: &str| {

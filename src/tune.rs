@@ -1,21 +1,29 @@
 //! `boomlab tune`: the paper's tuning procedure (Sect. III.A) on the simulated machine, per joint
 //! and per feedback source.
 //!
-//! The experiment: the boom at the centre or a corner of the default path, the joint under test closed-loop
-//! on the chosen feedback, the other joint's valve closed; after the sensors' standstill
-//! calibration the reference steps by 0.05 rad and is held. **Oscillation has begun** when, in
-//! the window 2.5–3.5 s after the step, the true joint error still swings (peak to peak) by more
-//! than 2 mrad and by more than half of its swing 0.5–1.5 s after the step (a sustained or
-//! growing oscillation), or the valve command still swings by more than 0.3 (chatter), at any
-//! of the five poses.
+//! The experiment: the boom at the centre or a corner of the default path, the joint under test
+//! closed-loop on the chosen feedback, the other joint's valve closed. After the sensors'
+//! standstill calibration the reference moves the joint by 0.25 rad (toward the middle of its
+//! range) in a rest-to-rest quintic of 2 s, peak 0.23 rad/s like the path's joint speeds; 0.5 s
+//! later it steps by 0.05 rad and is held. **Oscillation has begun** when, at any of the five
+//! poses,
+//! - the true joint error still swings (peak to peak) 2.5–3.5 s after the step by more than
+//!   2 mrad and by more than half of its swing 0.5–1.5 s after it (a sustained or growing
+//!   oscillation: the step excites the hydraulic mode, which P control destabilises), or
+//! - the valve command chatters ([`crate::compare::chatter`] above
+//!   [`crate::compare::CHATTER_LIMIT`]) during the move or from 0.5 s after the step on (the
+//!   9–12 Hz oscillation that too much acceleration feedback starts). The move is needed: a held
+//!   joint sits in its cylinder's static friction, whose steep slope damps the loop, so a hold
+//!   alone passes gains that oscillate as soon as the boom moves.
 //!
 //! The procedure: raise Kp until oscillation begins (bisection): that limit is P control's
 //! largest stable gain. Then, at 80 % of it, raise Ka until oscillation begins again — the
-//! ceiling set by the noise and lag of the source's acceleration estimate — and keep half of it;
-//! with that Ka raise Kp to its new stability limit. Kv = 0 throughout. The preset `tuned` keeps
-//! 80 % of each Kp limit; last, the gains are run on the whole default path with both joints
-//! closed-loop (the hydraulic modes couple the joints) and scaled down by 0.85 until that run is
-//! stable.
+//! ceiling set by the noise and lag of the source's acceleration estimate — first for each
+//! joint alone, then on the whole default path with both joints closed-loop (their acceleration
+//! loops couple through the boom's inertia, which lowers the ceiling), and keep half of it; with
+//! that Ka raise Kp to its new stability limit. Kv = 0 throughout. The preset `tuned` keeps 80 %
+//! of each Kp limit; last, each controller is run on the whole path and its Kp scaled down by
+//! 0.85 until that run is stable in the sense of [`crate::compare::path_run`].
 
 use std::collections::BTreeMap;
 
@@ -28,7 +36,9 @@ use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
 use crate::telemetry::NullSink;
 
-/// Step size of the tuning experiment (rad).
+/// The tuning experiment's move (rad) and its duration (s), and the step after it (rad).
+const MOVE_RAD: f64 = 0.25;
+const MOVE_S: f64 = 2.0;
 const STEP_RAD: f64 = 0.05;
 
 /// Gains found for one joint and one feedback source.
@@ -44,7 +54,7 @@ pub struct TunedJoint {
     /// The SFC Kp stability limit found in the step tests with the half-ceiling Ka.
     #[serde(default)]
     pub sfc_kp_limit: f64,
-    /// The factor the whole-path check scaled the SFC gains by (1 = unchanged).
+    /// The factor the whole-path check scaled the SFC Kp by (1 = unchanged).
     #[serde(default = "one")]
     pub sfc_path_scale: f64,
 }
@@ -96,7 +106,7 @@ pub fn oscillates_at(
     // At the pose, no path: the reference is held and stepped by hand.
     sc.path = None;
     sc.inputs.clear();
-    sc.duration_s = 4.0;
+    sc.duration_s = sc.estimation.bias_calibration_s + 0.1 + MOVE_S + 0.5 + 3.5;
     let centre = crate::control::kinematics::Boom2::from_model(&model, &sc.output.tip_frame)
         .map_err(Error::Input)?
         .inverse(pose)
@@ -114,22 +124,31 @@ pub fn oscillates_at(
     sc.control = Some(c);
     sc.estimation.estimators = Some(vec![feedback]);
     sc.estimation.feedback = feedback;
+    // Toward the middle of the joint's range, so the move stays clear of the end stops.
+    let dir = match model.joints[j].limits {
+        Some((lo, hi)) if centre[j] > 0.5 * (lo + hi) => -1.0,
+        _ => 1.0,
+    };
     let mut sim = Sim::new(&sc, model)?;
-    let dt = 1.0 / sc.rates.control_hz;
-    let t_step = sc.estimation.bias_calibration_s + 0.1;
+    let rate = sc.rates.control_hz;
+    let dt = 1.0 / rate;
+    let t_move = sc.estimation.bias_calibration_s + 0.1;
+    let t_step = t_move + MOVE_S + 0.5;
     let zeros = vec![0.0; sim.actuators.len()];
     let mut sink = NullSink;
     let (mut w1, mut w2) = (
         (f64::INFINITY, f64::NEG_INFINITY),
         (f64::INFINITY, f64::NEG_INFINITY),
     );
-    let mut u2 = (f64::INFINITY, f64::NEG_INFINITY);
-    let ticks = (sc.duration_s / dt).round() as usize;
+    let (mut u_move, mut u_hold) = (Vec::new(), Vec::new());
+    let ticks = ((t_step + 3.5) / dt).round() as usize;
     let q0 = sim.q_ref[j];
     let act = sim.actuators.iter().position(|a| a.joint == j);
     for k in 0..ticks {
         let t = k as f64 * dt;
-        sim.q_ref[j] = if t >= t_step { q0 + STEP_RAD } else { q0 };
+        let tau = ((t - t_move) / MOVE_S).clamp(0.0, 1.0);
+        let step = if t >= t_step { STEP_RAD } else { 0.0 };
+        sim.q_ref[j] = q0 + dir * (MOVE_RAD * crate::control::quintic(tau).0 + step);
         if sim.tick(&zeros, &mut sink).is_err() {
             return Ok(true); // blew up: certainly not stable
         }
@@ -144,13 +163,22 @@ pub fn oscillates_at(
         }
         if (2.5..3.5).contains(&ts) {
             widen(&mut w2, e);
-            if let Some(a) = act {
-                widen(&mut u2, sim.actuators[a].u);
+        }
+        if let Some(a) = act {
+            if (t_move..t_step).contains(&t) {
+                u_move.push(sim.actuators[a].u);
+            } else if ts >= 0.5 {
+                u_hold.push(sim.actuators[a].u);
             }
         }
     }
-    let (p1, p2, pu) = (w1.1 - w1.0, w2.1 - w2.0, u2.1 - u2.0);
-    Ok((p2 > 2e-3 && p2 > 0.5 * p1) || pu > 0.3 || !p2.is_finite())
+    let (p1, p2) = (w1.1 - w1.0, w2.1 - w2.0);
+    let chatter =
+        crate::compare::chatter(&u_move, rate).max(crate::compare::chatter(&u_hold, rate));
+    Ok((p2 > 2e-3 && p2 > 0.5 * p1)
+        || chatter > crate::compare::CHATTER_LIMIT
+        || !p2.is_finite()
+        || !chatter.is_finite())
 }
 
 /// The largest value in [lo, hi] at which `stable` holds, by bisection (`stable(lo)` assumed).
@@ -187,78 +215,104 @@ pub fn tune(source: &SceneSource, sets: &[String]) -> Result<TunedGains> {
         ("encoder", EstimatorKind::Encoder),
         ("mems", EstimatorKind::Mems),
     ] {
+        // P control, and each joint's Ka ceiling on its own (the other valve closed).
         let mut per = BTreeMap::new();
         for j in &joints {
             let p_lim = limit(0.05, 20.0, 9, |kp| {
                 Ok(!oscillates(source, sets, j, fb, kp, 0.0)?)
             })?;
-            let kp0 = 0.8 * p_lim;
-            let ka_ceiling = limit(0.0, 0.5, 9, |ka| {
-                Ok(!oscillates(source, sets, j, fb, kp0, ka)?)
-            })?;
-            let ka = 0.5 * ka_ceiling;
-            let sfc_lim = limit(kp0, 40.0, 9, |kp| {
-                Ok(!oscillates(source, sets, j, fb, kp, ka)?)
+            let ka_single = limit(0.0, 0.5, 9, |ka| {
+                Ok(!oscillates(source, sets, j, fb, 0.8 * p_lim, ka)?)
             })?;
             per.insert(
                 j.clone(),
                 TunedJoint {
                     p_kp: 0.8 * p_lim,
                     p_kp_limit: p_lim,
-                    sfc_kp: 0.8 * sfc_lim,
-                    sfc_ka: ka,
-                    sfc_ka_ceiling: ka_ceiling,
-                    sfc_kp_limit: sfc_lim,
+                    sfc_ka_ceiling: ka_single,
                     sfc_path_scale: 1.0,
+                    ..Default::default()
                 },
             );
         }
-        path_check(source, sets, name, &mut per)?;
+        path_check(source, sets, name, "p", &mut per)?;
+        // The acceleration loops of the two joints couple through the boom's inertia, so with
+        // both joints closed the Ka ceiling is lower than either joint's alone: it is found on
+        // the whole path (Kp at 80 % of the P limit, the joints' single-joint ceilings scaled
+        // by one factor), and half of it is kept.
+        let c = limit(0.0, 1.0, 9, |c| {
+            let kp = gain_table(&per, |g| 0.8 * g.p_kp_limit);
+            let ka = gain_table(&per, |g| c * g.sfc_ka_ceiling);
+            path_stable(source, sets, name, "sfc", &kp, &ka)
+        })?;
+        for (j, g) in per.iter_mut() {
+            g.sfc_ka_ceiling *= c;
+            g.sfc_ka = 0.5 * g.sfc_ka_ceiling;
+            let ka = g.sfc_ka;
+            g.sfc_kp_limit = limit(0.8 * g.p_kp_limit, 40.0, 9, |kp| {
+                Ok(!oscillates(source, sets, j, fb, kp, ka)?)
+            })?;
+            g.sfc_kp = 0.8 * g.sfc_kp_limit;
+        }
+        path_check(source, sets, name, "sfc", &mut per)?;
         out.insert(name.to_string(), per);
     }
     Ok(out)
 }
 
+/// A per-joint gain table as a TOML inline table, `{lift = …, tilt = …}`.
+fn gain_table(per: &BTreeMap<String, TunedJoint>, f: impl Fn(&TunedJoint) -> f64) -> String {
+    let parts: Vec<String> = per.iter().map(|(j, g)| format!("{j} = {}", f(g))).collect();
+    format!("{{{}}}", parts.join(", "))
+}
+
+/// Whether the default path runs stably (see [`crate::compare::path_run`]) with controller
+/// `kind`, feedback `feedback` and the gain tables `kp`, `ka`.
+fn path_stable(
+    source: &SceneSource,
+    sets: &[String],
+    feedback: &str,
+    kind: &str,
+    kp: &str,
+    ka: &str,
+) -> Result<bool> {
+    let mut path_sets = sets.to_vec();
+    path_sets.extend([
+        format!("control.kind=\"{kind}\""),
+        "control.gains=\"custom\"".to_string(),
+        format!("control.kp={kp}"),
+        format!("control.ka={ka}"),
+        format!("estimation.feedback=\"{feedback}\""),
+        format!("estimation.estimators=[\"{feedback}\"]"),
+    ]);
+    Ok(crate::compare::path_run(source, &path_sets)?.2)
+}
+
 /// The whole default path with both joints closed-loop (the two hydraulic modes couple them):
-/// scales a controller's gains down by 0.85 until the path runs stably (at most 12 times).
+/// scales the controller's Kp down by 0.85 until the path runs stably (at most 12 times); Ka,
+/// already set on the path, is kept.
 fn path_check(
     source: &SceneSource,
     sets: &[String],
     feedback: &str,
+    kind: &str,
     per: &mut BTreeMap<String, TunedJoint>,
 ) -> Result<()> {
-    for kind in ["p", "sfc"] {
-        for _ in 0..12 {
-            let table = |f: &dyn Fn(&TunedJoint) -> f64| {
-                let parts: Vec<String> =
-                    per.iter().map(|(j, g)| format!("{j} = {}", f(g))).collect();
-                format!("{{{}}}", parts.join(", "))
-            };
-            let (kp, ka) = if kind == "p" {
-                (table(&|g| g.p_kp), table(&|_| 0.0))
+    for _ in 0..12 {
+        let (kp, ka) = if kind == "p" {
+            (gain_table(per, |g| g.p_kp), gain_table(per, |_| 0.0))
+        } else {
+            (gain_table(per, |g| g.sfc_kp), gain_table(per, |g| g.sfc_ka))
+        };
+        if path_stable(source, sets, feedback, kind, &kp, &ka)? {
+            break;
+        }
+        for g in per.values_mut() {
+            if kind == "p" {
+                g.p_kp *= 0.85;
             } else {
-                (table(&|g| g.sfc_kp), table(&|g| g.sfc_ka))
-            };
-            let mut path_sets = sets.to_vec();
-            path_sets.extend([
-                format!("control.kind=\"{kind}\""),
-                "control.gains=\"custom\"".to_string(),
-                format!("control.kp={kp}"),
-                format!("control.ka={ka}"),
-                format!("estimation.feedback=\"{feedback}\""),
-                format!("estimation.estimators=[\"{feedback}\"]"),
-            ]);
-            if crate::compare::path_run(source, &path_sets)?.2 {
-                break;
-            }
-            for g in per.values_mut() {
-                if kind == "p" {
-                    g.p_kp *= 0.85;
-                } else {
-                    g.sfc_kp *= 0.85;
-                    g.sfc_ka *= 0.85;
-                    g.sfc_path_scale *= 0.85;
-                }
+                g.sfc_kp *= 0.85;
+                g.sfc_path_scale *= 0.85;
             }
         }
     }
