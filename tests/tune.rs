@@ -1,0 +1,46 @@
+//! Rule: the embedded `tuned` preset is what the paper's tuning procedure (`boomlab tune`,
+//! Sect. III.A) finds on this machine, to 1e-12 relative (a plant or sensor change that moves the
+//! gains must come with a retuned preset); and acceleration feedback lets Kp rise above the P
+//! limit (the damping it adds, eq. 14) for every joint and both feedback sources.
+
+mod common;
+
+use boomlab::control::tuned_gains;
+use boomlab::scene::SceneSource;
+use boomlab::tune::tune;
+
+#[test]
+fn the_tuned_preset_is_what_the_procedure_finds() {
+    let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
+    let found = tune(&src, &[]).unwrap();
+    let preset = tuned_gains().unwrap();
+    assert_eq!(
+        found.keys().collect::<Vec<_>>(),
+        preset.keys().collect::<Vec<_>>()
+    );
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+    for (source, joints) in &found {
+        for (joint, f) in joints {
+            let p = &preset[source][joint];
+            for (name, a, b) in [
+                ("p_kp", f.p_kp, p.p_kp),
+                ("p_kp_limit", f.p_kp_limit, p.p_kp_limit),
+                ("sfc_kp", f.sfc_kp, p.sfc_kp),
+                ("sfc_ka", f.sfc_ka, p.sfc_ka),
+                ("sfc_ka_ceiling", f.sfc_ka_ceiling, p.sfc_ka_ceiling),
+                ("sfc_kp_limit", f.sfc_kp_limit, p.sfc_kp_limit),
+            ] {
+                assert!(
+                    close(a, b),
+                    "{source}.{joint}.{name}: tune finds {a}, the preset has {b} (rerun `boomlab tune --write scenes/presets/tuned_gains.toml`)"
+                );
+            }
+            assert!(
+                f.sfc_kp_limit > f.p_kp_limit && f.sfc_ka > 0.0,
+                "{source}.{joint}: SFC Kp limit {} not above the P limit {}",
+                f.sfc_kp_limit,
+                f.p_kp_limit
+            );
+        }
+    }
+}
