@@ -192,7 +192,13 @@ impl Physics {
             impulse_joints: ImpulseJointSet::new(),
             multibody_joints,
             soft_bodies: SoftBodySet::new(),
-            pipeline: PhysicsPipeline::new(),
+            pipeline: {
+                // Rapier's statistics counters are on by default; nothing reads them, and
+                // their per-step tallies (over every contact bucket) cost ≈5 % of a tick.
+                let mut p = PhysicsPipeline::new();
+                p.counters.disable();
+                p
+            },
             islands: IslandManager::new(),
             broad_phase: BroadPhaseBvh::new(),
             narrow_phase: NarrowPhase::new(),
