@@ -53,8 +53,9 @@ impl EncoderSpec {
 #[derive(Clone, Debug)]
 pub struct Encoder {
     spec: EncoderSpec,
-    phase1: f64,
-    phase2: f64,
+    /// (sin, cos) of the two harmonics' phases.
+    phase1: (f64, f64),
+    phase2: (f64, f64),
     phase_acc: f64,
 }
 
@@ -65,8 +66,8 @@ impl Encoder {
         let tau = std::f64::consts::TAU;
         Encoder {
             spec: spec.clone(),
-            phase1: rng.random::<f64>() * tau,
-            phase2: rng.random::<f64>() * tau,
+            phase1: (rng.random::<f64>() * tau).sin_cos(),
+            phase2: (rng.random::<f64>() * tau).sin_cos(),
             phase_acc: rng.random::<f64>() * tau,
         }
     }
@@ -76,8 +77,13 @@ impl Encoder {
     pub fn interpolation_error(&self, q: f64) -> f64 {
         let period = std::f64::consts::TAU / self.spec.periods_per_rev;
         let a = self.spec.interpolation_error_fraction * period;
-        let x = std::f64::consts::TAU * q / period;
-        a * (0.8 * (x + self.phase1).sin() + 0.2 * (2.0 * x + self.phase2).sin())
+        // The phase inside the signal period (the angle's thousands of radians of signal phase
+        // reduced first), then both harmonics from one sin_cos by the angle-sum identities.
+        let (s, c) = (std::f64::consts::TAU * (q / period).rem_euclid(1.0)).sin_cos();
+        let (s2, c2) = (2.0 * s * c, c * c - s * s);
+        let h1 = s * self.phase1.1 + c * self.phase1.0;
+        let h2 = s2 * self.phase2.1 + c2 * self.phase2.0;
+        a * (0.8 * h1 + 0.2 * h2)
     }
 
     /// The angle the encoder reports for a true angle q (rad).
