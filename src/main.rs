@@ -604,7 +604,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             let t = boomlab::tune::tune(&src, &sets)?;
             if let Some(path) = &write {
                 let text = format!(
-                    "# The `tuned` gain preset, written by `boomlab tune --write` (the paper's procedure, Sect. III.A,\n# on the simulated machine): per feedback source and joint. p_kp and sfc_kp keep 80 % of the\n# stability limits found, sfc_ka half of the Ka ceiling.\n{}",
+                    "# The `tuned` gain preset, written by `boomlab tune --write` (the paper's procedure, Sect. III.A,\n# on the simulated machine): per feedback source and joint. p_kp and sfc_kp keep 80 % of the\n# stability limits found (sfc_kp times the whole-path check's scale), sfc_ka half of the Ka\n# ceiling found on the whole path with both joints closed.\n{}",
                     toml::to_string(&t).expect("toml")
                 );
                 std::fs::write(path, text)
