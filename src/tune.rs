@@ -238,10 +238,11 @@ pub fn tune(source: &SceneSource, sets: &[String]) -> Result<TunedGains> {
         path_check(source, sets, name, "p", &mut per)?;
         // The acceleration loops of the two joints couple through the boom's inertia, so with
         // both joints closed the Ka ceiling is lower than either joint's alone: it is found on
-        // the whole path (Kp at 80 % of the P limit, the joints' single-joint ceilings scaled
-        // by one factor), and half of it is kept.
+        // the whole path (Kp at the tuned P gains, which the path check has just made stable,
+        // so Ka = 0 is; the joints' single-joint ceilings scaled by one factor), and half of it
+        // is kept.
         let c = limit(0.0, 1.0, 9, |c| {
-            let kp = gain_table(&per, |g| 0.8 * g.p_kp_limit);
+            let kp = gain_table(&per, |g| g.p_kp);
             let ka = gain_table(&per, |g| c * g.sfc_ka_ceiling);
             path_stable(source, sets, name, "sfc", &kp, &ka)
         })?;
