@@ -89,6 +89,74 @@ pub fn path_run(source: &SceneSource, sets: &[String]) -> Result<(Recording, Sim
     Ok((rec, sim, ok && quiet && settled && frac < 0.01, frac))
 }
 
+/// A per-joint gain table as a TOML inline table, `{lift = …, tilt = …}`.
+pub fn gain_table<'a>(gains: impl IntoIterator<Item = (&'a String, f64)>) -> String {
+    let parts: Vec<String> = gains
+        .into_iter()
+        .map(|(j, g)| format!("{j} = {g}"))
+        .collect();
+    format!("{{{}}}", parts.join(", "))
+}
+
+/// The scene overrides for a path run with controller `kind`, feedback `feedback` (the only
+/// estimator run) and the gain tables `kp`, `ka`.
+pub fn path_sets(sets: &[String], kind: &str, feedback: &str, kp: &str, ka: &str) -> Vec<String> {
+    let mut s = sets.to_vec();
+    s.extend([
+        format!("control.kind=\"{kind}\""),
+        "control.gains=\"custom\"".to_string(),
+        format!("control.kp={kp}"),
+        format!("control.ka={ka}"),
+        format!("estimation.feedback=\"{feedback}\""),
+        format!("estimation.estimators=[\"{feedback}\"]"),
+    ]);
+    s
+}
+
+/// The Kp multiples of the P limits and the Ka values of [`envelope`].
+pub const ENVELOPE_KP_FACTORS: [f64; 6] = [1.0, 1.3, 1.6, 2.0, 2.5, 3.0];
+pub const ENVELOPE_KA: [f64; 8] = [0.0, 0.003, 0.006, 0.009, 0.012, 0.016, 0.02, 0.025];
+
+/// One run of the envelope grid.
+#[derive(Clone, Debug, Serialize)]
+pub struct EnvelopeCell {
+    pub feedback: String,
+    /// Kp on each joint as a multiple of its P stability limit (the `tuned` preset's).
+    pub kp_factor: f64,
+    /// Ka on both joints.
+    pub ka: f64,
+    pub stable: bool,
+    pub e_c_max_m: f64,
+}
+
+/// What state feedback can give on the default path independent of a tuning rule's margins:
+/// for each feedback source, SFC with Kp at [`ENVELOPE_KP_FACTORS`] times the P limits that
+/// `tune` found and each Ka of [`ENVELOPE_KA`] on both joints, whether the run is stable (see
+/// [`path_run`]) and its max e_c.
+pub fn envelope(source: &SceneSource) -> Result<Vec<EnvelopeCell>> {
+    let tuned = crate::control::tuned_gains().map_err(crate::error::Error::Input)?;
+    let mut cells = Vec::new();
+    for (feedback, joints) in &tuned {
+        for f in ENVELOPE_KP_FACTORS {
+            let kp = gain_table(joints.iter().map(|(j, g)| (j, f * g.p_kp_limit)));
+            for ka in ENVELOPE_KA {
+                let ka_t = gain_table(joints.keys().map(|j| (j, ka)));
+                let sets = path_sets(&[], "sfc", feedback, &kp, &ka_t);
+                let (rec, _, stable, _) = path_run(source, &sets)?;
+                let (e_max, _) = Summary::e_c_from(&rec);
+                cells.push(EnvelopeCell {
+                    feedback: feedback.clone(),
+                    kp_factor: f,
+                    ka,
+                    stable,
+                    e_c_max_m: e_max.unwrap_or(f64::NAN),
+                });
+            }
+        }
+    }
+    Ok(cells)
+}
+
 /// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`).
 pub fn compare(
     source: &SceneSource,

@@ -173,6 +173,10 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        /// Instead: the state-feedback envelope, SFC with Kp at 1–3× the tuned P limits and Ka
+        /// 0–0.025 on both joints, whether each run is stable and its max e_c.
+        #[arg(long)]
+        envelope: bool,
     },
     /// Validate a scene or a URDF without running it.
     Check {
@@ -643,13 +647,26 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Compare { gains, json } => {
+        Command::Compare {
+            gains,
+            json,
+            envelope,
+        } => {
             if gains != "tuned" && gains != "paper" {
                 return Err(Error::Input(format!(
                     "compare: --gains must be tuned or paper, got `{gains}`"
                 )));
             }
             let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
+            if envelope {
+                let cells = boomlab::compare::envelope(&src)?;
+                if json {
+                    println!("{}", serde_json::json!({ "cells": cells }));
+                    return Ok(ExitCode::SUCCESS);
+                }
+                print_envelope(&cells);
+                return Ok(ExitCode::SUCCESS);
+            }
             let ids = boomlab::identify::identify(
                 &SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
                 &Default::default(),
@@ -837,4 +854,48 @@ fn print_identification(id: &boomlab::linear::sysid::Identification) {
         flag(rc),
         id.bound_99
     );
+}
+
+/// `compare --envelope`: max e_c per (Kp factor, Ka), `-` where unstable, and the best run of
+/// each feedback source against P control at its limit (factor 1, Ka 0).
+fn print_envelope(cells: &[boomlab::compare::EnvelopeCell]) {
+    use boomlab::compare::ENVELOPE_KA;
+    println!("State feedback on the default path: max e_c (m) with Kp = factor × the tuned P limits and Ka on both joints; - = not stable");
+    let mut sources: Vec<&str> = cells.iter().map(|c| c.feedback.as_str()).collect();
+    sources.dedup();
+    for fb in sources {
+        let mine: Vec<_> = cells.iter().filter(|c| c.feedback == fb).collect();
+        print!("{fb:<8} Kp factor");
+        for ka in ENVELOPE_KA {
+            print!(" {:>7}", format!("Ka {ka}"));
+        }
+        println!();
+        for row in mine.chunks(ENVELOPE_KA.len()) {
+            print!("{:<8} {:>9.1}", "", row[0].kp_factor);
+            for c in row {
+                if c.stable {
+                    print!(" {:>7.3}", c.e_c_max_m);
+                } else {
+                    print!(" {:>7}", "-");
+                }
+            }
+            println!();
+        }
+        let p = mine.iter().find(|c| c.kp_factor == 1.0 && c.ka == 0.0);
+        let best = mine
+            .iter()
+            .filter(|c| c.stable)
+            .min_by(|a, b| a.e_c_max_m.total_cmp(&b.e_c_max_m));
+        if let (Some(p), Some(b)) = (p, best) {
+            println!(
+                "{fb}: best stable {:.3} m at Kp ×{:.1}, Ka {}: {:+.0} % against P at its limit ({:.3} m{})",
+                b.e_c_max_m,
+                b.kp_factor,
+                b.ka,
+                100.0 * (b.e_c_max_m / p.e_c_max_m - 1.0),
+                p.e_c_max_m,
+                if p.stable { "" } else { ", not stable" }
+            );
+        }
+    }
 }

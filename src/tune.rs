@@ -261,10 +261,9 @@ pub fn tune(source: &SceneSource, sets: &[String]) -> Result<TunedGains> {
     Ok(out)
 }
 
-/// A per-joint gain table as a TOML inline table, `{lift = …, tilt = …}`.
+/// A per-joint gain table of `per` as a TOML inline table.
 fn gain_table(per: &BTreeMap<String, TunedJoint>, f: impl Fn(&TunedJoint) -> f64) -> String {
-    let parts: Vec<String> = per.iter().map(|(j, g)| format!("{j} = {}", f(g))).collect();
-    format!("{{{}}}", parts.join(", "))
+    crate::compare::gain_table(per.iter().map(|(j, g)| (j, f(g))))
 }
 
 /// Whether the default path runs stably (see [`crate::compare::path_run`]) with controller
@@ -277,16 +276,8 @@ fn path_stable(
     kp: &str,
     ka: &str,
 ) -> Result<bool> {
-    let mut path_sets = sets.to_vec();
-    path_sets.extend([
-        format!("control.kind=\"{kind}\""),
-        "control.gains=\"custom\"".to_string(),
-        format!("control.kp={kp}"),
-        format!("control.ka={ka}"),
-        format!("estimation.feedback=\"{feedback}\""),
-        format!("estimation.estimators=[\"{feedback}\"]"),
-    ]);
-    Ok(crate::compare::path_run(source, &path_sets)?.2)
+    let sets = crate::compare::path_sets(sets, kind, feedback, kp, ka);
+    Ok(crate::compare::path_run(source, &sets)?.2)
 }
 
 /// The whole default path with both joints closed-loop (the two hydraulic modes couple them):

@@ -6,7 +6,7 @@
 
 mod common;
 
-use boomlab::compare::{compare, path_run};
+use boomlab::compare::{compare, gain_table, path_run, path_sets};
 use boomlab::identify::JointFigures;
 use boomlab::scene::SceneSource;
 
@@ -73,6 +73,35 @@ fn halving_the_time_step_changes_max_e_c_by_less_than_two_percent() {
         assert!(
             (coarse - fine).abs() / fine < 0.02,
             "{kind}: {coarse} vs {fine} m"
+        );
+    }
+}
+
+#[test]
+fn acceleration_feedback_lets_kp_rise_above_the_p_limit_on_the_path() {
+    // Rule: Ka adds damping (eq. 14), so on the whole path, with either feedback source, P
+    // control at 1.3× its tuned limit is not stable while state feedback with Ka = 0.006 on both
+    // joints is, and tracks better than P at its limit (e_c ∝ 1/Kp: about 1/1.3).
+    let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
+    let tuned = boomlab::control::tuned_gains().unwrap();
+    for (fb, joints) in &tuned {
+        let at = |factor: f64, ka: f64| {
+            let kp = gain_table(joints.iter().map(|(j, g)| (j, factor * g.p_kp_limit)));
+            let ka = gain_table(joints.keys().map(|j| (j, ka)));
+            let (rec, _, stable, _) = path_run(&src, &path_sets(&[], "sfc", fb, &kp, &ka)).unwrap();
+            (stable, rec.column("e_c").into_iter().fold(0.0, f64::max))
+        };
+        let (p_ok, p_e) = at(1.0, 0.0);
+        let (p_hi_ok, _) = at(1.3, 0.0);
+        let (s_ok, s_e) = at(1.3, 0.006);
+        assert!(
+            p_ok && !p_hi_ok,
+            "{fb}: P at its limit {p_ok}, at 1.3× {p_hi_ok}"
+        );
+        assert!(s_ok, "{fb}: SFC at 1.3× with Ka 0.006 is not stable");
+        assert!(
+            (s_e / p_e - 1.0 / 1.3).abs() < 0.05,
+            "{fb}: SFC e_c {s_e} m against P's {p_e} m"
         );
     }
 }
