@@ -1,6 +1,8 @@
 //! `boomlab compare`: the paper's experiment (Sect. III.B): the default path under P and state
 //! feedback, each with encoder and MEMS feedback, on the same seed.
 
+use std::path::Path;
+
 use serde::Serialize;
 
 use crate::error::Result;
@@ -67,15 +69,30 @@ pub fn chatter(u: &[f64], rate_hz: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// One path run with `sets` over the base scene: the recording, the finished simulation,
-/// whether the loop stayed stable (ran to the end without a blow-up, every valve command's
-/// [`chatter`] below [`CHATTER_LIMIT`], at rest within 0.02 rad/s in its last second, saturated
-/// less than 1 % of the time) and the saturated fraction.
-pub fn path_run(source: &SceneSource, sets: &[String]) -> Result<(Recording, Sim, bool, f64)> {
+/// One path run: the recording, the finished simulation and how it ended, and whether the loop
+/// stayed stable.
+pub struct PathRun {
+    pub rec: Recording,
+    pub sim: Sim,
+    /// How `Sim::run` ended.
+    pub result: Result<()>,
+    pub wall_s: f64,
+    /// Ran to the end without a blow-up, every valve command's [`chatter`] below
+    /// [`CHATTER_LIMIT`], at rest within 0.02 rad/s in its last second, saturated less than 1 %
+    /// of the time.
+    pub stable: bool,
+    /// Fraction of ticks with a saturated command.
+    pub saturated_fraction: f64,
+}
+
+/// Runs the base scene with `sets` (see [`PathRun`]).
+pub fn path_run(source: &SceneSource, sets: &[String]) -> Result<PathRun> {
     let (sc, model) = scene::load(source, sets)?;
     let mut sim = Sim::new(&sc, model)?;
     let mut rec = Recording::default();
-    let ok = sim.run(&mut rec).is_ok();
+    let start = std::time::Instant::now();
+    let result = sim.run(&mut rec);
+    let wall_s = start.elapsed().as_secs_f64();
     let (mut sat, mut settled, mut quiet) = (0usize, true, true);
     let tail = sc.rates.control_hz as usize;
     for a in &sim.actuators {
@@ -86,7 +103,15 @@ pub fn path_run(source: &SceneSource, sets: &[String]) -> Result<(Recording, Sim
         settled &= qd.len() > tail && qd[qd.len() - tail..].iter().all(|v| v.abs() < 0.02);
     }
     let frac = sat as f64 / (rec.rows.len().max(1) * sim.actuators.len().max(1)) as f64;
-    Ok((rec, sim, ok && quiet && settled && frac < 0.01, frac))
+    let stable = result.is_ok() && quiet && settled && frac < 0.01;
+    Ok(PathRun {
+        rec,
+        sim,
+        result,
+        wall_s,
+        stable,
+        saturated_fraction: frac,
+    })
 }
 
 /// A per-joint gain table as a TOML inline table, `{lift = …, tilt = …}`.
@@ -142,13 +167,13 @@ pub fn envelope(source: &SceneSource) -> Result<Vec<EnvelopeCell>> {
             for ka in ENVELOPE_KA {
                 let ka_t = gain_table(joints.keys().map(|j| (j, ka)));
                 let sets = path_sets(&[], "sfc", feedback, &kp, &ka_t);
-                let (rec, _, stable, _) = path_run(source, &sets)?;
-                let (e_max, _) = Summary::e_c_from(&rec);
+                let run = path_run(source, &sets)?;
+                let (e_max, _) = Summary::e_c_from(&run.rec);
                 cells.push(EnvelopeCell {
                     feedback: feedback.clone(),
                     kp_factor: f,
                     ka,
-                    stable,
+                    stable: run.stable,
                     e_c_max_m: e_max.unwrap_or(f64::NAN),
                 });
             }
@@ -158,10 +183,14 @@ pub fn envelope(source: &SceneSource) -> Result<Vec<EnvelopeCell>> {
 }
 
 /// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`).
+///
+/// With `out`, each run's `telemetry.csv`, `sensors.csv` and `summary.json` are written to
+/// `out/<controller>_<feedback>/`.
 pub fn compare(
     source: &SceneSource,
     gains: &str,
     table_i: &[JointFigures],
+    out: Option<&Path>,
 ) -> Result<Vec<CompareRow>> {
     let mut rows = Vec::new();
     for controller in ["p", "sfc"] {
@@ -172,7 +201,19 @@ pub fn compare(
                 format!("estimation.feedback=\"{feedback}\""),
                 format!("estimation.estimators=[\"{feedback}\"]"),
             ];
-            let (rec, sim, stable, saturated_fraction) = path_run(source, &sets)?;
+            let run = path_run(source, &sets)?;
+            if let Some(dir) = out {
+                let summary = crate::run::summarize(&run.sim, &run.rec, &run.result, run.wall_s);
+                let dir = dir.join(format!("{controller}_{feedback}"));
+                crate::run::write_outputs(&dir, &run.rec, &summary)?;
+            }
+            let PathRun {
+                rec,
+                sim,
+                stable,
+                saturated_fraction,
+                ..
+            } = run;
             let g = sim
                 .controller
                 .as_ref()

@@ -177,6 +177,10 @@ enum Command {
         /// 0–0.025 on both joints, whether each run is stable and its max e_c.
         #[arg(long)]
         envelope: bool,
+        /// Also write each run's telemetry.csv, sensors.csv and summary.json to
+        /// DIR/<controller>_<feedback>/, and the table to DIR/compare.json.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
     /// Validate a scene or a URDF without running it.
     Check {
@@ -651,6 +655,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             gains,
             json,
             envelope,
+            out,
         } => {
             if gains != "tuned" && gains != "paper" {
                 return Err(Error::Input(format!(
@@ -675,7 +680,12 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 .iter()
                 .filter_map(|j| ids.get(*j).map(|i| i.figures.clone()))
                 .collect();
-            let rows = boomlab::compare::compare(&src, &gains, &table_i)?;
+            let rows = boomlab::compare::compare(&src, &gains, &table_i, out.as_deref())?;
+            let table = serde_json::json!({ "gains": gains, "rows": rows });
+            if let Some(dir) = &out {
+                let path = dir.join("compare.json");
+                std::fs::write(&path, format!("{table:#}\n")).map_err(|e| Error::io(&path, e))?;
+            }
             if json {
                 println!("{}", serde_json::json!({ "rows": rows }));
                 return Ok(ExitCode::SUCCESS);

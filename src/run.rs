@@ -1,7 +1,7 @@
 //! `boomlab run`: a scene from file (or the embedded default) to `telemetry.csv` and
 //! `summary.json`. A run that fails mid-way still writes what it computed.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
@@ -48,7 +48,6 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         .out_dir
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
-    let joints: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
     let mut sim = Sim::new(&scene, model)?;
     std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
 
@@ -80,16 +79,39 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         }
     };
     let wall = start.elapsed().as_secs_f64();
+    let summary = summarize(&sim, &recording, &result, wall);
+    write_outputs(&out_dir, &recording, &summary)?;
+    // The recording thread has been encoding while the CSV files were written. Finalise it,
+    // after an error too, so that it is valid up to there.
+    if let Some(sink) = rerun.as_mut() {
+        if let Err(e) = sink.finish() {
+            sink_errors.push(e.to_string());
+        }
+    }
+    Ok(RunOutcome {
+        out_dir,
+        summary,
+        recording,
+        error: result.err(),
+        rrd,
+        sink_errors,
+    })
+}
+
+/// `summary.json` of a finished (or stopped) simulation: `result` is how `Sim::run` ended,
+/// `wall_s` the wall time it took.
+pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: f64) -> Summary {
     let sim_time = sim.t_s;
-    let e_c = Summary::e_c_from(&recording);
+    let e_c = Summary::e_c_from(recording);
     let drive = sim.drive.as_ref().map(|(d, _)| d);
-    let summary = Summary {
-        scene: scene.name.clone(),
-        seed: scene.seed,
+    let joints: Vec<String> = sim.model.joints.iter().map(|j| j.name.clone()).collect();
+    Summary {
+        scene: sim.scene.name.clone(),
+        seed: sim.scene.seed,
         sim_time_s: sim_time,
-        wall_time_s: wall,
-        realtime_factor: if wall > 0.0 {
-            sim_time / wall
+        wall_time_s: wall_s,
+        realtime_factor: if wall_s > 0.0 {
+            sim_time / wall_s
         } else {
             f64::INFINITY
         },
@@ -113,34 +135,25 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
                         b
                     })
                     .collect();
-                Summary::segments_from(&recording, &bounds)
+                Summary::segments_from(recording, &bounds)
             })
             .unwrap_or_default(),
-        joints: Summary::joints_from(&recording, &joints),
+        joints: Summary::joints_from(recording, &joints),
         final_error_m: drive.map(|d| d.ref_position_m - d.scene.set_point_m),
         compensation: drive.map(|d| if d.scene.compensation { "on" } else { "off" }.into()),
         h_a_m_s: drive.map(|d| d.h_a),
         h_b_m_s: drive.map(|d| d.h_b),
         corrected_set_point_m: drive.map(|d| d.set_point_m),
-    };
-    recording.write_csv(&out_dir.join("telemetry.csv"))?;
+    }
+}
+
+/// Writes `telemetry.csv`, `sensors.csv` (when the run had sensors) and `summary.json` into
+/// `dir`, creating it.
+pub fn write_outputs(dir: &Path, recording: &Recording, summary: &Summary) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    recording.write_csv(&dir.join("telemetry.csv"))?;
     if let Some(sensors) = &recording.sensors {
-        sensors.write_csv(&out_dir.join("sensors.csv"))?;
+        sensors.write_csv(&dir.join("sensors.csv"))?;
     }
-    summary.write(&out_dir.join("summary.json"))?;
-    // The recording thread has been encoding while the CSV files were written. Finalise it,
-    // after an error too, so that it is valid up to there.
-    if let Some(sink) = rerun.as_mut() {
-        if let Err(e) = sink.finish() {
-            sink_errors.push(e.to_string());
-        }
-    }
-    Ok(RunOutcome {
-        out_dir,
-        summary,
-        recording,
-        error: result.err(),
-        rrd,
-        sink_errors,
-    })
+    summary.write(&dir.join("summary.json"))
 }

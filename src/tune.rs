@@ -277,7 +277,7 @@ fn path_stable(
     ka: &str,
 ) -> Result<bool> {
     let sets = crate::compare::path_sets(sets, kind, feedback, kp, ka);
-    Ok(crate::compare::path_run(source, &sets)?.2)
+    Ok(crate::compare::path_run(source, &sets)?.stable)
 }
 
 /// The whole default path with both joints closed-loop (the two hydraulic modes couple them):

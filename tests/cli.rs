@@ -367,3 +367,43 @@ fn check_validates_scenes_and_urdfs() {
         &["zero_axis.urdf", "joint `lift`", "axis"],
     );
 }
+
+#[test]
+fn compare_out_writes_each_run_and_the_table() {
+    // Rule: `compare --out DIR` writes the four runs it compares (their telemetry gives back the
+    // table's max e_c exactly) and the table itself as DIR/compare.json, the same rows as --json.
+    let out = tmp("compare");
+    let o = boomlab(&["compare", "--json", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(printed["rows"], file["rows"]);
+    assert_eq!(file["gains"], "tuned");
+    let rows = file["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        let dir = out.join(format!(
+            "{}_{}",
+            r["controller"].as_str().unwrap(),
+            r["feedback"].as_str().unwrap()
+        ));
+        let mut csv = csv::Reader::from_path(dir.join("telemetry.csv")).unwrap();
+        let i = csv
+            .headers()
+            .unwrap()
+            .iter()
+            .position(|h| h == "e_c")
+            .unwrap();
+        let e_max = csv
+            .records()
+            .map(|rec| rec.unwrap()[i].parse::<f64>().unwrap())
+            .fold(0.0, f64::max);
+        assert_eq!(e_max, r["e_c_max_m"].as_f64().unwrap(), "{dir:?}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["e_c_max_m"], r["e_c_max_m"]);
+        assert!(dir.join("sensors.csv").exists());
+    }
+}

@@ -29,7 +29,7 @@ fn table_i() -> Vec<JointFigures> {
 #[test]
 fn tuned_gains_track_the_path_stably_and_alike_from_both_sources() {
     let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
-    let rows = compare(&src, "tuned", &table_i()).unwrap();
+    let rows = compare(&src, "tuned", &table_i(), None).unwrap();
     assert_eq!(rows.len(), 4);
     for r in &rows {
         assert!(
@@ -65,9 +65,9 @@ fn halving_the_time_step_changes_max_e_c_by_less_than_two_percent() {
                 "control.gains=\"tuned\"".into(),
                 format!("rates.physics_hz={hz}"),
             ];
-            let (rec, _, stable, _) = path_run(&src, &sets).unwrap();
-            assert!(stable);
-            rec.column("e_c").into_iter().fold(0.0, f64::max)
+            let run = path_run(&src, &sets).unwrap();
+            assert!(run.stable);
+            run.rec.column("e_c").into_iter().fold(0.0, f64::max)
         };
         let (coarse, fine) = (e("500"), e("1000"));
         assert!(
@@ -88,8 +88,11 @@ fn acceleration_feedback_lets_kp_rise_above_the_p_limit_on_the_path() {
         let at = |factor: f64, ka: f64| {
             let kp = gain_table(joints.iter().map(|(j, g)| (j, factor * g.p_kp_limit)));
             let ka = gain_table(joints.keys().map(|j| (j, ka)));
-            let (rec, _, stable, _) = path_run(&src, &path_sets(&[], "sfc", fb, &kp, &ka)).unwrap();
-            (stable, rec.column("e_c").into_iter().fold(0.0, f64::max))
+            let run = path_run(&src, &path_sets(&[], "sfc", fb, &kp, &ka)).unwrap();
+            (
+                run.stable,
+                run.rec.column("e_c").into_iter().fold(0.0, f64::max),
+            )
         };
         let (p_ok, p_e) = at(1.0, 0.0);
         let (p_hi_ok, _) = at(1.3, 0.0);
