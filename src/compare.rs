@@ -30,6 +30,36 @@ pub struct CompareRow {
     /// Closed-loop damping eq. (14) predicts from the identified Table I, per joint.
     #[serde(skip)]
     pub predicted_damping: Vec<f64>,
+    /// The Ka the acceleration loop of this feedback source takes on the linear model (Kp = 0,
+    /// one joint, the identified Table I; [`crate::control::margin`]), per joint.
+    pub ka_margin_linear: Vec<Option<f64>>,
+}
+
+/// [`crate::control::margin::ka_gain_margin`] per joint for the feedback of a finished run.
+fn ka_margins(sim: &Sim, feedback: &str, table_i: &[JointFigures]) -> Vec<Option<f64>> {
+    use crate::control::margin::{ka_gain_margin, AccelChain, LoopParts};
+    let errors = sim.scene.sensors.errors();
+    let chain = if feedback == "encoder" {
+        AccelChain::Encoder
+    } else {
+        AccelChain::Mems {
+            bandwidth_hz: errors.accel.bandwidth_hz,
+            latency_s: errors.latency_s,
+        }
+    };
+    sim.actuators
+        .iter()
+        .zip(table_i)
+        .map(|(a, fig)| {
+            let parts = LoopParts {
+                valve_bandwidth_hz: a.act.cyl.valve.bandwidth_hz,
+                valve_damping: a.act.cyl.valve.damping,
+                control_hz: sim.scene.rates.control_hz,
+                gma_gamma: sim.scene.estimation.gma_gamma,
+            };
+            ka_gain_margin(fig, &parts, chain)
+        })
+        .collect()
 }
 
 /// Valve-command chatter above which a loop counts as oscillating (a fraction of full command).
@@ -250,6 +280,7 @@ pub fn compare(
                 u_chatter,
                 saturated_fraction,
                 predicted_damping,
+                ka_margin_linear: ka_margins(&sim, feedback, table_i),
             });
         }
     }

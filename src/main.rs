@@ -728,6 +728,19 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                     100.0 * (find(c, "mems") / find(c, "encoder") - 1.0)
                 );
             }
+            for f in ["encoder", "mems"] {
+                if let Some(r) = rows.iter().find(|r| r.feedback == f) {
+                    let m: Vec<String> = r
+                        .ka_margin_linear
+                        .iter()
+                        .map(|k| k.map_or("none".into(), |k| format!("{k:.3}")))
+                        .collect();
+                    println!(
+                        "Ka the acceleration loop takes on the linear model (Kp = 0, one joint), {f}: {}",
+                        m.join(" / ")
+                    );
+                }
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { file, sets } => {

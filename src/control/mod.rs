@@ -8,6 +8,7 @@
 //! u = Kp e + Ki ∫e − Kd ω with conditional integration as anti-windup.
 
 pub mod kinematics;
+pub mod margin;
 
 use std::collections::BTreeMap;
 
