@@ -175,7 +175,7 @@ enum Command {
         json: bool,
         /// Instead: the state-feedback envelope, SFC with Kp at 1–3× the tuned P limits and Ka
         /// 0–0.025 on both joints, whether each run is stable and its max e_c.
-        #[arg(long)]
+        #[arg(long, conflicts_with_all = ["gains", "out"])]
         envelope: bool,
         /// Also write each run's telemetry.csv, sensors.csv and summary.json to
         /// DIR/<controller>_<feedback>/, and the table to DIR/compare.json.
