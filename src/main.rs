@@ -192,6 +192,14 @@ enum Command {
     },
 }
 
+/// The scene file given, or the built-in scene `builtin` (a command's default base scene).
+fn source_or(scene: &Option<PathBuf>, builtin: &str) -> Result<SceneSource, Error> {
+    match scene {
+        Some(p) => SceneSource::from_file(p),
+        None => Ok(SceneSource::builtin(builtin).expect("built in")),
+    }
+}
+
 fn source(scene: &Option<PathBuf>) -> Result<SceneSource, Error> {
     match scene {
         Some(p) => SceneSource::from_file(p),
@@ -303,10 +311,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             input,
             sets,
         } => {
-            let src = match &scene {
-                Some(p) => SceneSource::from_file(p)?,
-                None => SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
-            };
+            let src = source_or(&scene, "hiab_valve_steps.toml")?;
             let opts = boomlab::identify::IdentifyOptions {
                 input,
                 sets,
@@ -447,10 +452,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Sysid { scene, json, sets } => {
-            let src = match &scene {
-                Some(p) => SceneSource::from_file(p)?,
-                None => SceneSource::builtin("linear_wire_sysid.toml").expect("built in"),
-            };
+            let src = source_or(&scene, "linear_wire_sysid.toml")?;
             let rec = boomlab::linear::sysid::record(&src, &sets)?;
             let id = boomlab::linear::sysid::identify(&rec, 4, 4, 1)?;
             if json {
@@ -473,10 +475,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             Ok(ExitCode::SUCCESS)
         }
         Command::TuneZn { scene, json, sets } => {
-            let src = match &scene {
-                Some(p) => SceneSource::from_file(p)?,
-                None => SceneSource::builtin("linear_wire_sysid.toml").expect("built in"),
-            };
+            let src = source_or(&scene, "linear_wire_sysid.toml")?;
             use boomlab::linear::sysid;
             let rec = sysid::record(&src, &sets)?;
             let id = sysid::identify(&rec, 4, 4, 1)?;
@@ -551,10 +550,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             json,
             sets,
         } => {
-            let src = match &scene {
-                Some(p) => SceneSource::from_file(p)?,
-                None => SceneSource::builtin("linear_drive.toml").expect("built in"),
-            };
+            let src = source_or(&scene, "linear_drive.toml")?;
             let opts = boomlab::linear::calibrate::CalibrationOptions {
                 pressures_pa: pressures_mpa.iter().map(|p| p * 1e6).collect(),
                 set_points_m: set_points_mm.iter().map(|u| u * 1e-3).collect(),
@@ -605,10 +601,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             sets,
             write,
         } => {
-            let src = match scene {
-                Some(p) => SceneSource::from_file(&p)?,
-                None => SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in"),
-            };
+            let src = source_or(&scene, "hiab_path_p_encoder.toml")?;
             let t = boomlab::tune::tune(&src, &sets)?;
             if let Some(path) = &write {
                 let text = format!(

@@ -4,6 +4,8 @@
 
 mod common;
 
+use common::assert_bad_input;
+
 use std::process::{Command, Output};
 
 fn boomlab(args: &[&str]) -> Output {
@@ -23,16 +25,6 @@ fn tmp(name: &str) -> std::path::PathBuf {
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn assert_bad_input(o: &Output, want: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "exit code for: {e}");
-    assert_eq!(e.trim_end().lines().count(), 1, "one line: {e}");
-    assert!(!e.contains("panicked"), "{e}");
-    for w in want {
-        assert!(e.contains(w), "expected `{w}` in: {e}");
-    }
 }
 
 #[test]

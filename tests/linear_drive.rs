@@ -155,9 +155,6 @@ fn bad_drive_input_is_refused_with_the_field_named() {
             .current_dir(common::repo())
             .output()
             .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
-        assert!(err.contains(needle), "{set}: {err}");
-        assert_eq!(err.lines().count(), 1, "{set}: {err}");
+        common::assert_bad_input(&o, &[needle]);
     }
 }

@@ -222,10 +222,7 @@ fn unusable_sinks_are_named_and_the_csv_is_still_written() {
             .env("PATH", "/nonexistent")
             .output()
             .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        assert!(err.contains(needle), "{name}: {err}");
-        assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
+        common::assert_bad_input(&o, &[needle]);
         assert!(out.join("telemetry.csv").exists(), "{name}");
         assert!(out.join("summary.json").exists(), "{name}");
     }

@@ -46,3 +46,15 @@ pub fn range(a: &[f64]) -> f64 {
 pub fn boomlab_bin() -> &'static Path {
     Path::new(env!("CARGO_BIN_EXE_boomlab"))
 }
+
+/// A command refused as bad input: exit code 2, one line on stderr naming each of `want`, no
+/// panic.
+pub fn assert_bad_input(o: &std::process::Output, want: &[&str]) {
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "exit code for: {e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "one line: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+    for w in want {
+        assert!(e.contains(w), "expected `{w}` in: {e}");
+    }
+}
