@@ -11,6 +11,7 @@ pub mod compare;
 pub mod control;
 pub mod error;
 pub mod estimation;
+pub mod freqresp;
 pub mod hydraulics;
 pub mod identify;
 pub mod linear;

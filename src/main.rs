@@ -67,6 +67,27 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Open-loop frequency response of the machine: each valve to every joint's angular
+    /// acceleration, beside eq. (12) with the paper's Table I.
+    Freqresp {
+        /// Base scene: machine, hydraulics and pose [default: the built-in scenes/hiab_valve_steps.toml].
+        scene: Option<PathBuf>,
+        /// Print JSON: {"<driven joint>": {"bias", "points": [{"freq_hz", "joints": {"<joint>": {"gain", "phase_deg"}}, "model"}]}}.
+        #[arg(long)]
+        json: bool,
+        /// Frequencies (Hz), comma-separated [default: 1 to 30 Hz, 17 points].
+        #[arg(long, value_delimiter = ',')]
+        freqs: Vec<f64>,
+        /// Amplitude of the sine on the valve (normalised input).
+        #[arg(long, default_value_t = 0.03)]
+        amplitude: f64,
+        /// Constant input under the sine, which keeps the cylinder sliding (normalised).
+        #[arg(long, default_value_t = 0.1)]
+        bias: f64,
+        /// Overrides, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Measure the plant's speed on a scene, headless (real-time factor, µs per physics step).
     Bench {
         /// Scene [default: the embedded default scene].
@@ -351,6 +372,69 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                 // A requested viewer or file could not be used: the run's other outputs are
                 // complete, but say so in the exit code.
                 return Ok(ExitCode::from(2));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Freqresp {
+            scene,
+            json,
+            freqs,
+            amplitude,
+            bias,
+            sets,
+        } => {
+            let src = source_or(&scene, "hiab_valve_steps.toml")?;
+            let mut opts = boomlab::freqresp::FreqRespOptions {
+                amplitude,
+                bias,
+                sets,
+                ..Default::default()
+            };
+            if !freqs.is_empty() {
+                opts.freqs_hz = freqs;
+            }
+            let sweeps = boomlab::freqresp::freqresp(&src, &opts)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&sweeps).expect("json"));
+                return Ok(ExitCode::SUCCESS);
+            }
+            for (driven, sweep) in &sweeps {
+                let names: Vec<&String> = sweep.points[0].joints.keys().collect();
+                println!(
+                    "valve `{driven}`: {bias:+} + {amplitude} sin(2πft), other valves closed; |α/u| per unit input in rad/s² (m/s² for a sliding joint), phase in degrees",
+                    bias = sweep.bias
+                );
+                let mut head = format!("{:>7}", "f Hz");
+                for n in &names {
+                    head += &format!(" {:>11} {:>7}", format!("|{n}|"), "phase");
+                }
+                head += &format!(" {:>15}", "eq. (12)×jω");
+                println!("{head}");
+                for p in &sweep.points {
+                    let mut line = format!("{:>7.2}", p.freq_hz);
+                    for n in &names {
+                        let r = &p.joints[*n];
+                        line += &format!(" {:>11.2} {:>7.1}", r.gain, r.phase_deg);
+                    }
+                    match &p.model {
+                        Some(m) => line += &format!(" {:>15.2}", m.gain),
+                        None => line += &format!(" {:>15}", "-"),
+                    }
+                    println!("{line}");
+                }
+                let peaks: Vec<String> = sweep
+                    .peaks(driven)
+                    .iter()
+                    .map(|f| format!("{f} Hz"))
+                    .collect();
+                println!(
+                    "peaks of |{driven}| on this grid: {}\n",
+                    if peaks.is_empty() {
+                        "none".to_string()
+                    } else {
+                        peaks.join(", ")
+                    }
+                );
             }
             Ok(ExitCode::SUCCESS)
         }

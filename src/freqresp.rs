@@ -1,0 +1,335 @@
+//! `boomlab freqresp`: the open-loop frequency response of the simulated machine, from each
+//! valve to every joint's angular acceleration — the plant an acceleration-feedback loop closes
+//! around (Fig. 4 of the HIAB paper, `seeds/002_…`), beside the single-mode model of eq. (12).
+//!
+//! The experiment, per actuated joint j and frequency f: the scene's machine at its initial
+//! pose, every other valve closed, no controller; valve j gets a constant `bias` (so that the
+//! cylinder slides, out of its static friction: a held cylinder's friction slope would damp the
+//! response as it never does while the boom moves) plus a sine of `amplitude` at f, both from
+//! t = 0.1 s. After `SETTLE_S` the true joint accelerations are fitted, by least squares over a
+//! whole number of periods, with a sine and a cosine at f plus a straight line (the slow drift
+//! of the operating point); the response is the fitted phasor over the input's. The bias moves
+//! the joint towards the middle of its range.
+//!
+//! The model beside it is eq. (12) with the paper's Table I, times jω (valve → acceleration):
+//! jω K_qa ω_n² / (ω_n² − ω² + 2jδ_n ω_n ω). The model has one mode per joint; the boom has
+//! two coupled ones (both joints swinging together, the lower, which the halt test of Table I
+//! sees; and the knuckle mode, link 1 against link 2), and the second is what limits Ka.
+
+use std::collections::BTreeMap;
+
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::identify::PAPER_TABLE_I;
+use crate::scene::{self, SceneSource, Signal};
+use crate::sim::Sim;
+use crate::telemetry::Recording;
+
+/// The input's start (s), the settling time after it (s), and the least fitted window (s).
+const T_ON_S: f64 = 0.1;
+const SETTLE_S: f64 = 1.5;
+const WINDOW_S: f64 = 2.0;
+
+/// How close to either end of its range (fraction of the range) the driven joint may come.
+const END_MARGIN: f64 = 0.05;
+
+/// The default frequency grid (Hz): the first mode near 2.5–3 Hz, the second near 7 Hz, and
+/// on to where the chips' anti-alias filters act.
+pub const DEFAULT_FREQS_HZ: [f64; 17] = [
+    1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0, 15.0, 20.0, 30.0,
+];
+
+#[derive(Clone, Debug)]
+pub struct FreqRespOptions {
+    pub freqs_hz: Vec<f64>,
+    /// Amplitude of the sine on the valve (normalised input).
+    pub amplitude: f64,
+    /// Magnitude of the constant input under it (normalised; its sign is chosen per joint).
+    pub bias: f64,
+    /// Overrides applied to the base scene.
+    pub sets: Vec<String>,
+}
+
+impl Default for FreqRespOptions {
+    fn default() -> Self {
+        FreqRespOptions {
+            freqs_hz: DEFAULT_FREQS_HZ.to_vec(),
+            amplitude: 0.03,
+            bias: 0.1,
+            sets: Vec::new(),
+        }
+    }
+}
+
+/// One joint's response at one frequency.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Response {
+    /// |α/u| (rad/s² per unit input).
+    pub gain: f64,
+    /// Phase of α against u (degrees, in (−180, 180]).
+    pub phase_deg: f64,
+}
+
+impl Response {
+    fn from(c: Complex<f64>) -> Response {
+        Response {
+            gain: c.norm(),
+            phase_deg: c.arg().to_degrees(),
+        }
+    }
+}
+
+/// One frequency of one driven valve.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Point {
+    pub freq_hz: f64,
+    /// Response of every joint (by name) to the driven valve.
+    pub joints: BTreeMap<String, Response>,
+    /// Eq. (12) × jω with the paper's Table I for the driven joint, if the paper lists it.
+    pub model: Option<Response>,
+}
+
+/// The sweep of one driven valve.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Sweep {
+    /// The constant input under the sine (its sign moves the joint towards mid-range).
+    pub bias: f64,
+    pub points: Vec<Point>,
+}
+
+impl Sweep {
+    /// The frequencies at which the driven joint's gain has a local maximum on the grid (Hz).
+    pub fn peaks(&self, joint: &str) -> Vec<f64> {
+        let g: Vec<f64> = self.points.iter().map(|p| p.joints[joint].gain).collect();
+        (1..g.len().saturating_sub(1))
+            .filter(|&k| g[k] > g[k - 1] && g[k] >= g[k + 1])
+            .map(|k| self.points[k].freq_hz)
+            .collect()
+    }
+}
+
+/// Eq. (12) × jω: valve input → joint acceleration of the single-mode model.
+pub fn model_response(freq_hz: f64, omega_n: f64, delta_n: f64, k_qa: f64) -> Complex<f64> {
+    let w = 2.0 * std::f64::consts::PI * freq_hz;
+    let jw = Complex::new(0.0, w);
+    jw * k_qa * omega_n * omega_n
+        / Complex::new(omega_n * omega_n - w * w, 2.0 * delta_n * omega_n * w)
+}
+
+/// The phasor of `y` at `freq_hz` over the samples with t in [t0, t0 + n/f), n the least whole
+/// number of periods covering `window_s`: least squares on sin, cos, 1 and t.
+pub fn phasor(
+    t: &[f64],
+    y: &[f64],
+    freq_hz: f64,
+    t_ref: f64,
+    t0: f64,
+    window_s: f64,
+) -> Complex<f64> {
+    let periods = (window_s * freq_hz).ceil().max(1.0);
+    let t1 = t0 + periods / freq_hz;
+    let sel: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= t0 && t[k] < t1).collect();
+    let w = 2.0 * std::f64::consts::PI * freq_hz;
+    let a = DMatrix::from_fn(sel.len(), 4, |r, c| {
+        let tk = t[sel[r]];
+        match c {
+            0 => (w * (tk - t_ref)).sin(),
+            1 => (w * (tk - t_ref)).cos(),
+            2 => 1.0,
+            _ => tk - t0,
+        }
+    });
+    let b = DVector::from_iterator(sel.len(), sel.iter().map(|&k| y[k]));
+    // y ≈ s sin + c cos = Im((c + j s) e^{jωt}) / … : the phasor of s sin(ωt) + c cos(ωt)
+    // against sin(ωt) is s + j c.
+    match a.svd(true, true).solve(&b, 1e-12) {
+        Ok(x) => Complex::new(x[0], x[1]),
+        Err(_) => Complex::new(f64::NAN, f64::NAN),
+    }
+}
+
+/// Runs the sweep for every actuated joint of the scene's machine.
+pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap<String, Sweep>> {
+    let (scene, model) = open_loop_scene(source, &opts.sets)?;
+    scene.require_hydraulics(source, "freqresp")?;
+    let bad = |msg: String| Err(Error::Input(format!("freqresp: {msg}")));
+    if !(opts.amplitude > 0.0 && opts.bias >= 0.0 && opts.amplitude + opts.bias <= 1.0) {
+        return bad(format!(
+            "--amplitude {} and --bias {} must be > 0 and ≥ 0 with a sum of at most 1",
+            opts.amplitude, opts.bias
+        ));
+    }
+    if opts.freqs_hz.is_empty() {
+        return bad("--freqs lists no frequency".into());
+    }
+    let control_hz = scene.rates.control_hz;
+    if let Some(f) = opts
+        .freqs_hz
+        .iter()
+        .find(|f| !(f.is_finite() && **f >= 0.5 && **f < 0.5 * control_hz))
+    {
+        return bad(format!(
+            "--freqs {f} Hz must be at least 0.5 Hz (the fit needs whole periods) and below the control rate's Nyquist frequency {} Hz",
+            0.5 * control_hz
+        ));
+    }
+    let joints: Vec<String> = scene
+        .actuators_resolved(&model)
+        .into_iter()
+        .map(|a| a.0)
+        .collect();
+    if joints.is_empty() {
+        return bad("the machine has no actuated joint".into());
+    }
+    let q0 = scene.initial_positions(&model);
+    let mut out = BTreeMap::new();
+    for joint in &joints {
+        let j = model.joint_index(joint).expect("actuated joint");
+        // Towards the middle of the joint's range (positive input raises the joint).
+        let sign = match model.joints[j].limits {
+            Some((lo, hi)) if q0[j] > 0.5 * (lo + hi) => -1.0,
+            _ => 1.0,
+        };
+        let bias = sign * opts.bias;
+        let mut points = Vec::with_capacity(opts.freqs_hz.len());
+        for &f in &opts.freqs_hz {
+            let periods = (WINDOW_S * f).ceil().max(1.0);
+            let duration = T_ON_S + SETTLE_S + periods / f + 0.01;
+            let rec = run(source, &opts.sets, joint, bias, opts.amplitude, f, duration)?;
+            let t = rec.column("t");
+            if let Some((lo, hi)) = model.joints[j].limits {
+                // The cushions and stops near the ends would be part of the fitted response.
+                let margin = END_MARGIN * (hi - lo);
+                let q = rec.column(&format!("{joint}_q"));
+                let fitted = |k: usize| t[k] >= T_ON_S + SETTLE_S;
+                if let Some(k) =
+                    (0..q.len()).find(|&k| fitted(k) && (q[k] < lo + margin || q[k] > hi - margin))
+                {
+                    return bad(format!(
+                        "`{joint}` at {f} Hz: the joint reached {:.4} at t = {:.3} s, within {:.0} % of its range's end ({lo}..{hi}); lower --bias or start nearer mid-range (initial.positions.{joint})",
+                        q[k],
+                        t[k],
+                        END_MARGIN * 100.0
+                    ));
+                }
+            }
+            let mut responses = BTreeMap::new();
+            for other in &model.joints {
+                let y = rec.column(&format!("{}_qdd", other.name));
+                let c = phasor(&t, &y, f, T_ON_S, T_ON_S + SETTLE_S, WINDOW_S) / opts.amplitude;
+                if !(c.re.is_finite() && c.im.is_finite()) {
+                    return Err(Error::Numerical {
+                        t_s: T_ON_S + SETTLE_S,
+                        msg: format!(
+                            "freqresp `{joint}` at {f} Hz: the fit of `{}` failed",
+                            other.name
+                        ),
+                    });
+                }
+                responses.insert(other.name.clone(), Response::from(c));
+            }
+            let model_resp = PAPER_TABLE_I
+                .iter()
+                .find(|r| r.0 == joint)
+                .map(|&(_, wn, dn, k)| Response::from(model_response(f, wn, dn, k)));
+            points.push(Point {
+                freq_hz: f,
+                joints: responses,
+                model: model_resp,
+            });
+        }
+        out.insert(joint.clone(), Sweep { bias, points });
+    }
+    Ok(out)
+}
+
+/// The scene with its controller, path, stand loops and inputs removed: the machine, its
+/// hydraulics, sensors and initial pose stay.
+fn open_loop_scene(
+    source: &SceneSource,
+    sets: &[String],
+) -> Result<(scene::Scene, crate::model::MachineModel)> {
+    let (mut scene, model) = scene::load(source, sets)?;
+    scene.control = None;
+    scene.path = None;
+    scene.drive = None;
+    scene.wire = None;
+    scene.inputs.clear();
+    Ok((scene, model))
+}
+
+/// One open-loop run: `joint`'s valve at `bias` plus a sine, from [`T_ON_S`]; nothing else.
+fn run(
+    source: &SceneSource,
+    sets: &[String],
+    joint: &str,
+    bias: f64,
+    amplitude: f64,
+    freq_hz: f64,
+    duration_s: f64,
+) -> Result<Recording> {
+    let (mut scene, model) = open_loop_scene(source, sets)?;
+    scene.duration_s = duration_s;
+    scene.inputs.insert(
+        joint.to_string(),
+        vec![
+            Signal::Step {
+                t_s: T_ON_S,
+                value: bias,
+                duration_s: None,
+            },
+            Signal::Sine {
+                amplitude,
+                freq_hz,
+                phase_rad: 0.0,
+                t_s: T_ON_S,
+                duration_s: None,
+            },
+        ],
+    );
+    let mut sim = Sim::new(&scene, model)?;
+    let mut rec = Recording::default();
+    sim.run(&mut rec).map_err(|e| match e {
+        Error::Numerical { t_s, msg } => Error::Numerical {
+            t_s,
+            msg: format!("freqresp `{joint}` at {freq_hz} Hz: {msg}"),
+        },
+        other => Error::Input(format!("freqresp `{joint}` at {freq_hz} Hz: {other}")),
+    })?;
+    Ok(rec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phasor_recovers_a_sine_on_a_drifting_line() {
+        // Rule: the least-squares phasor of A sin(ωt + φ) + a + b t is A e^{jφ}, exactly.
+        let f = 3.0;
+        let t: Vec<f64> = (0..2000).map(|k| k as f64 * 0.002).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                0.7 * (2.0 * std::f64::consts::PI * f * (t - 0.1) + 0.4).sin() + 2.0 - 0.3 * t
+            })
+            .collect();
+        let c = phasor(&t, &y, f, 0.1, 1.0, 2.0);
+        assert!((c.norm() - 0.7).abs() < 1e-9, "{c}");
+        assert!((c.arg() - 0.4).abs() < 1e-9, "{c}");
+    }
+
+    #[test]
+    fn model_response_is_eq_12_times_j_omega() {
+        // Rule: |jω H(jω)| → ω K_qa well below ω_n and peaks at K_qa ω_n/(2δ_n) at ω_n.
+        let (wn, dn, k) = (18.0, 0.05, 1.3);
+        let low = model_response(0.01, wn, dn, k);
+        let w = 2.0 * std::f64::consts::PI * 0.01;
+        assert!((low.norm() / (w * k) - 1.0).abs() < 1e-6);
+        assert!((low.arg() - std::f64::consts::FRAC_PI_2).abs() < 1e-3);
+        let peak = model_response(wn / (2.0 * std::f64::consts::PI), wn, dn, k);
+        assert!((peak.norm() - k * wn / (2.0 * dn)).abs() < 1e-9);
+    }
+}
