@@ -22,10 +22,8 @@ use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::identify::PAPER_TABLE_I;
-use crate::scene::{self, SceneSource, Signal};
-use crate::sim::Sim;
-use crate::telemetry::Recording;
+use crate::identify::{open_loop_recording, open_loop_scene, PAPER_TABLE_I};
+use crate::scene::{SceneSource, Signal};
 
 /// The input's start (s), the settling time after it (s), and the least fitted window (s).
 const T_ON_S: f64 = 0.1;
@@ -197,7 +195,22 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
         for &f in &opts.freqs_hz {
             let periods = (WINDOW_S * f).ceil().max(1.0);
             let duration = T_ON_S + SETTLE_S + periods / f + 0.01;
-            let rec = run(source, &opts.sets, joint, bias, opts.amplitude, f, duration)?;
+            let signals = vec![
+                Signal::Step {
+                    t_s: T_ON_S,
+                    value: bias,
+                    duration_s: None,
+                },
+                Signal::Sine {
+                    amplitude: opts.amplitude,
+                    freq_hz: f,
+                    phase_rad: 0.0,
+                    t_s: T_ON_S,
+                    duration_s: None,
+                },
+            ];
+            let context = format!("freqresp `{joint}` at {f} Hz");
+            let rec = open_loop_recording(source, &opts.sets, joint, signals, duration, &context)?;
             let t = rec.column("t");
             if let Some((lo, hi)) = model.joints[j].limits {
                 // The cushions and stops near the ends would be part of the fitted response.
@@ -243,62 +256,6 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
         out.insert(joint.clone(), Sweep { bias, points });
     }
     Ok(out)
-}
-
-/// The scene with its controller, path, stand loops and inputs removed: the machine, its
-/// hydraulics, sensors and initial pose stay.
-fn open_loop_scene(
-    source: &SceneSource,
-    sets: &[String],
-) -> Result<(scene::Scene, crate::model::MachineModel)> {
-    let (mut scene, model) = scene::load(source, sets)?;
-    scene.control = None;
-    scene.path = None;
-    scene.drive = None;
-    scene.wire = None;
-    scene.inputs.clear();
-    Ok((scene, model))
-}
-
-/// One open-loop run: `joint`'s valve at `bias` plus a sine, from [`T_ON_S`]; nothing else.
-fn run(
-    source: &SceneSource,
-    sets: &[String],
-    joint: &str,
-    bias: f64,
-    amplitude: f64,
-    freq_hz: f64,
-    duration_s: f64,
-) -> Result<Recording> {
-    let (mut scene, model) = open_loop_scene(source, sets)?;
-    scene.duration_s = duration_s;
-    scene.inputs.insert(
-        joint.to_string(),
-        vec![
-            Signal::Step {
-                t_s: T_ON_S,
-                value: bias,
-                duration_s: None,
-            },
-            Signal::Sine {
-                amplitude,
-                freq_hz,
-                phase_rad: 0.0,
-                t_s: T_ON_S,
-                duration_s: None,
-            },
-        ],
-    );
-    let mut sim = Sim::new(&scene, model)?;
-    let mut rec = Recording::default();
-    sim.run(&mut rec).map_err(|e| match e {
-        Error::Numerical { t_s, msg } => Error::Numerical {
-            t_s,
-            msg: format!("freqresp `{joint}` at {freq_hz} Hz: {msg}"),
-        },
-        other => Error::Input(format!("freqresp `{joint}` at {freq_hz} Hz: {other}")),
-    })?;
-    Ok(rec)
 }
 
 #[cfg(test)]

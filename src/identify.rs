@@ -161,25 +161,57 @@ fn experiment(
     open_s: f64,
     duration_s: f64,
 ) -> Result<Recording> {
+    let step = Signal::Step {
+        t_s: t_on,
+        value: u,
+        duration_s: Some(open_s),
+    };
+    open_loop_recording(
+        source,
+        sets,
+        joint,
+        vec![step],
+        duration_s,
+        &format!("identify `{joint}` with input {u}"),
+    )
+}
+
+/// The scene with its controller, path, stand loops and inputs removed: the machine, its
+/// hydraulics, sensors and initial pose stay.
+pub fn open_loop_scene(
+    source: &SceneSource,
+    sets: &[String],
+) -> Result<(scene::Scene, crate::model::MachineModel)> {
     let (mut scene, model) = scene::load(source, sets)?;
-    scene.duration_s = duration_s;
+    scene.control = None;
+    scene.path = None;
+    scene.drive = None;
+    scene.wire = None;
     scene.inputs.clear();
-    scene.inputs.insert(
-        joint.to_string(),
-        vec![Signal::Step {
-            t_s: t_on,
-            value: u,
-            duration_s: Some(open_s),
-        }],
-    );
+    Ok((scene, model))
+}
+
+/// One open-loop run of the scene's machine for `duration_s`: `joint`'s valve gets `signals`,
+/// every other valve stays closed. Errors are prefixed with `context`.
+pub fn open_loop_recording(
+    source: &SceneSource,
+    sets: &[String],
+    joint: &str,
+    signals: Vec<Signal>,
+    duration_s: f64,
+    context: &str,
+) -> Result<Recording> {
+    let (mut scene, model) = open_loop_scene(source, sets)?;
+    scene.duration_s = duration_s;
+    scene.inputs.insert(joint.to_string(), signals);
     let mut sim = Sim::new(&scene, model)?;
     let mut rec = Recording::default();
     sim.run(&mut rec).map_err(|e| match e {
         Error::Numerical { t_s, msg } => Error::Numerical {
             t_s,
-            msg: format!("identify `{joint}` with input {u}: {msg}"),
+            msg: format!("{context}: {msg}"),
         },
-        other => Error::Input(format!("identify `{joint}` with input {u}: {other}")),
+        other => Error::Input(format!("{context}: {other}")),
     })?;
     Ok(rec)
 }
@@ -189,7 +221,7 @@ pub fn identify(
     source: &SceneSource,
     opts: &IdentifyOptions,
 ) -> Result<BTreeMap<String, JointIdentification>> {
-    let (scene, model) = scene::load(source, &opts.sets)?;
+    let (scene, model) = open_loop_scene(source, &opts.sets)?;
     scene.require_hydraulics(source, "identify")?;
     let joints: Vec<String> = scene
         .actuators_resolved(&model)
