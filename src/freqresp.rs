@@ -284,7 +284,8 @@ mod tests {
         let (wn, dn, k) = (18.0, 0.05, 1.3);
         let low = model_response(0.01, wn, dn, k);
         let w = 2.0 * std::f64::consts::PI * 0.01;
-        assert!((low.norm() / (w * k) - 1.0).abs() < 1e-6);
+        // The first correction is (ω/ω_n)² ≈ 1.2e-5 at 0.01 Hz.
+        assert!((low.norm() / (w * k) - 1.0).abs() < 5e-5);
         assert!((low.arg() - std::f64::consts::FRAC_PI_2).abs() < 1e-3);
         let peak = model_response(wn / (2.0 * std::f64::consts::PI), wn, dn, k);
         assert!((peak.norm() - k * wn / (2.0 * dn)).abs() < 1e-9);
