@@ -140,8 +140,8 @@ pub fn phasor(
         }
     });
     let b = DVector::from_iterator(sel.len(), sel.iter().map(|&k| y[k]));
-    // y ≈ s sin + c cos = Im((c + j s) e^{jωt}) / … : the phasor of s sin(ωt) + c cos(ωt)
-    // against sin(ωt) is s + j c.
+    // s sin(ωτ) + c cos(ωτ) = A sin(ωτ + φ) with s = A cos φ, c = A sin φ: against the input
+    // sin(ωτ) its phasor A e^{jφ} is s + j c.
     match a.svd(true, true).solve(&b, 1e-12) {
         Ok(x) => Complex::new(x[0], x[1]),
         Err(_) => Complex::new(f64::NAN, f64::NAN),
