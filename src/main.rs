@@ -548,7 +548,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
             let rate = rate.unwrap_or(if gyro { 50.0 } else { 200.0 });
             let r = boomlab::allan::allan(&sc.sensors.errors(), axis, duration, rate, sc.seed)?;
             if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir).map_err(|e| Error::io(&dir, e))?;
+                std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
             }
             let mut text = String::from("tau_s,adev\n");
             for (t, a) in &r.curve {
@@ -801,7 +801,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, Error> {
                     "# The `tuned` gain preset, written by `boomlab tune --write` (the paper's procedure, Sect. III.A,\n# on the simulated machine): per feedback source and joint. p_kp and sfc_kp keep 80 % of the\n# stability limits found (sfc_kp times the whole-path check's scale), sfc_ka half of the Ka\n# ceiling found on the whole path with both joints closed.\n{}",
                     toml::to_string(&t).expect("toml")
                 );
-                std::fs::write(path, text).map_err(|e| Error::io(&path, e))?;
+                std::fs::write(path, text).map_err(|e| Error::io(path, e))?;
                 if json {
                     eprintln!("wrote {}", path.display());
                 } else {

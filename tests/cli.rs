@@ -333,7 +333,7 @@ fn a_numerical_blow_up_stops_the_run_names_the_time_and_keeps_the_telemetry() {
         .lines()
         .count()
         - 1;
-    assert!(rows >= 1 && rows < 4000, "{rows} rows written");
+    assert!((1..4000).contains(&rows), "{rows} rows written");
 }
 
 #[test]

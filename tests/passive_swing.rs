@@ -43,7 +43,7 @@ fn rk4(m: &MachineModel, g: &Vector3<f64>, q0: &[f64], t_end: f64, h: f64) -> Ve
     let mut y: Vec<f64> = q0
         .iter()
         .copied()
-        .chain(std::iter::repeat(0.0).take(n))
+        .chain(std::iter::repeat_n(0.0, n))
         .collect();
     let f = |y: &[f64]| -> Vec<f64> {
         let a = accel(m, g, &y[..n], &y[n..]);

@@ -236,7 +236,7 @@ impl WireLoop {
     pub fn update(&mut self, t: f64) -> f64 {
         let k = self.tick;
         self.tick += 1;
-        if k % self.ticks_per_sample != 0 {
+        if !k.is_multiple_of(self.ticks_per_sample) {
             return self.u;
         }
         let h = self.scene.sample_s;

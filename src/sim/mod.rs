@@ -691,7 +691,7 @@ impl Sim {
         }
         self.t_s = self.physics_steps as f64 * dt;
         if let Some(n) = self.sensors.as_ref().map(|s| s.steps_per_sample) {
-            if self.physics_steps % n as u64 == 0 {
+            if self.physics_steps.is_multiple_of(n as u64) {
                 self.sample_mems();
             }
         }
