@@ -136,3 +136,40 @@ fn freqresp_refuses_bad_sweeps_with_one_line() {
         &["hydraulics.enabled"],
     );
 }
+
+#[test]
+fn freqresp_json_has_the_documented_fields_and_the_tables_numbers() {
+    // Rule: `freqresp --json` prints per driven joint {bias, points: [{freq_hz, joints: {name:
+    // {gain, phase_deg}}, model}]} with the same numbers the library computes (to 1e-14
+    // relative: serde_json's default float parser may land one ulp off the printed digits).
+    let o = Command::new(common::boomlab_bin())
+        .args(["freqresp", "--json", "--freqs", "1,7"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let lib = sweep(&[1.0, 7.0]);
+    let same = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() <= 1e-14 * b.abs());
+    for (joint, s) in &lib {
+        let j = &v[joint.as_str()];
+        assert!(same(j["bias"].as_f64(), s.bias));
+        let points = j["points"].as_array().unwrap();
+        assert_eq!(points.len(), 2);
+        for (p, q) in points.iter().zip(&s.points) {
+            assert!(same(p["freq_hz"].as_f64(), q.freq_hz));
+            for (name, r) in &q.joints {
+                let pj = &p["joints"][name.as_str()];
+                assert!(same(pj["gain"].as_f64(), r.gain), "{joint} → {name} gain");
+                assert!(
+                    same(pj["phase_deg"].as_f64(), r.phase_deg),
+                    "{joint} → {name} phase"
+                );
+            }
+            let model = q.model.expect("the paper lists both joints");
+            assert!(
+                same(p["model"]["gain"].as_f64(), model.gain),
+                "{joint} model"
+            );
+        }
+    }
+}
