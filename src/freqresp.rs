@@ -24,11 +24,20 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::identify::{open_loop_recording, open_loop_scene, PAPER_TABLE_I};
 use crate::scene::{SceneSource, Signal};
+use crate::sim::Sim;
 
 /// The input's start (s), the settling time after it (s), and the least fitted window (s).
 const T_ON_S: f64 = 0.1;
 const SETTLE_S: f64 = 1.5;
 const WINDOW_S: f64 = 2.0;
+
+/// The least sine amplitude (normalised input): below it the fit's residual (≈ 1e-3 rad/s² of
+/// drift and ripple) is no longer small against the response.
+const MIN_AMPLITUDE: f64 = 1e-3;
+/// At most this many frequencies per sweep (each costs a run per joint).
+const MAX_FREQS: usize = 200;
+/// The least number of samples in a fitted window (four unknowns).
+const MIN_SAMPLES: usize = 20;
 
 /// How close to either end of its range (fraction of the range) the driven joint may come.
 const END_MARGIN: f64 = 0.05;
@@ -159,20 +168,38 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
             opts.amplitude, opts.bias
         ));
     }
-    if opts.freqs_hz.is_empty() {
-        return bad("--freqs lists no frequency".into());
+    if opts.amplitude < MIN_AMPLITUDE {
+        return bad(format!(
+            "--amplitude {} is below {MIN_AMPLITUDE}: the response would drown in the fit's residual",
+            opts.amplitude
+        ));
+    }
+    if opts.freqs_hz.is_empty() || opts.freqs_hz.len() > MAX_FREQS {
+        return bad(format!(
+            "--freqs lists {} frequencies; give 1 to {MAX_FREQS}",
+            opts.freqs_hz.len()
+        ));
     }
     let control_hz = scene.rates.control_hz;
+    if control_hz * WINDOW_S < MIN_SAMPLES as f64 {
+        return bad(format!(
+            "field `rates.control_hz`: {control_hz} Hz gives fewer than {MIN_SAMPLES} samples in the {WINDOW_S} s fit"
+        ));
+    }
     if let Some(f) = opts
         .freqs_hz
         .iter()
         .find(|f| !(f.is_finite() && **f >= 0.5 && **f < 0.5 * control_hz))
     {
         return bad(format!(
-            "--freqs {f} Hz must be at least 0.5 Hz (the fit needs whole periods) and below the control rate's Nyquist frequency {} Hz",
+            "frequency {f} Hz (--freqs or the default grid) must be at least 0.5 Hz (the fit needs whole periods) and below the control rate's Nyquist frequency {} Hz",
             0.5 * control_hz
         ));
     }
+    // The grid in increasing order, each frequency once (the peaks are read along it).
+    let mut freqs = opts.freqs_hz.clone();
+    freqs.sort_by(f64::total_cmp);
+    freqs.dedup();
     let joints: Vec<String> = scene
         .actuators_resolved(&model)
         .into_iter()
@@ -182,17 +209,21 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
         return bad("the machine has no actuated joint".into());
     }
     let q0 = scene.initial_positions(&model);
+    let at_start = Sim::new(&scene, model.clone())?;
     let mut out = BTreeMap::new();
     for joint in &joints {
         let j = model.joint_index(joint).expect("actuated joint");
-        // Towards the middle of the joint's range (positive input raises the joint).
-        let sign = match model.joints[j].limits {
+        // Towards the middle of the joint's range. A positive input lengthens the cylinder,
+        // which raises the joint where ∂L/∂q > 0 and lowers it where the cylinder is mounted
+        // the other way round.
+        let towards_mid = match model.joints[j].limits {
             Some((lo, hi)) if q0[j] > 0.5 * (lo + hi) => -1.0,
             _ => 1.0,
         };
-        let bias = sign * opts.bias;
-        let mut points = Vec::with_capacity(opts.freqs_hz.len());
-        for &f in &opts.freqs_hz {
+        let arm = at_start.cylinder_arm(j).unwrap_or(1.0);
+        let bias = towards_mid * arm.signum() * opts.bias;
+        let mut points = Vec::with_capacity(freqs.len());
+        for &f in &freqs {
             let periods = (WINDOW_S * f).ceil().max(1.0);
             let duration = T_ON_S + SETTLE_S + periods / f + 0.01;
             let signals = vec![

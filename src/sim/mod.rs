@@ -698,6 +698,15 @@ impl Sim {
         self.check_bounds()
     }
 
+    /// ∂L/∂q of the cylinder that drives joint `j`, at the current pose (m/rad or m/m): positive
+    /// when lengthening it (a positive valve command opens P→A) raises the joint.
+    pub fn cylinder_arm(&self, j: usize) -> Option<f64> {
+        self.actuators
+            .iter()
+            .find(|a| a.joint == j)
+            .map(|a| self.arm(a, j))
+    }
+
     /// ∂L/∂q_j of a cylinder at the current pose: how fast joint j lengthens it (m/rad or m/m).
     fn arm(&self, a: &ActuatorSlot, j: usize) -> f64 {
         let moves_rod = self.model.moves(j, a.rod.body);
