@@ -28,6 +28,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene (default: the embedded scenes/hiab_path_sfc_mems.toml) and write its outputs.
+    #[command(allow_negative_numbers = true)]
     Run {
         /// Scene file (TOML).
         scene: Option<PathBuf>,
@@ -54,6 +55,7 @@ enum Command {
         connect: Option<String>,
     },
     /// Identify Table I (ω_n, δ_n, K_qa per joint) on the simulated machine.
+    #[command(allow_negative_numbers = true)]
     Identify {
         /// Base scene: machine, hydraulics and pose [default: the built-in scenes/hiab_valve_steps.toml].
         scene: Option<PathBuf>,
@@ -69,6 +71,7 @@ enum Command {
     },
     /// Open-loop frequency response of the machine: each valve to every joint's angular
     /// acceleration, beside eq. (12) with the paper's Table I.
+    #[command(allow_negative_numbers = true)]
     Freqresp {
         /// Base scene: machine, hydraulics and pose [default: the built-in scenes/hiab_valve_steps.toml].
         scene: Option<PathBuf>,
@@ -89,6 +92,7 @@ enum Command {
         sets: Vec<String>,
     },
     /// Measure the plant's speed on a scene, headless (real-time factor, µs per physics step).
+    #[command(allow_negative_numbers = true)]
     Bench {
         /// Scene [default: the embedded default scene].
         scene: Option<PathBuf>,
@@ -109,6 +113,7 @@ enum Command {
         sets: Vec<String>,
     },
     /// Record a static MEMS axis and compare its Allan deviation with the configured noise.
+    #[command(allow_negative_numbers = true)]
     Allan {
         /// Scene whose sensor error model is used [default: the embedded default scene].
         scene: Option<PathBuf>,
@@ -130,6 +135,7 @@ enum Command {
         sets: Vec<String>,
     },
     /// Tune P and state-feedback gains on the simulated machine the way the paper did.
+    #[command(allow_negative_numbers = true)]
     Tune {
         /// Base scene (machine, hydraulics, sensors) [default: scenes/hiab_path_p_encoder.toml].
         scene: Option<PathBuf>,
@@ -145,6 +151,7 @@ enum Command {
     },
     /// Rybarczyk's calibration of the set-point compensation on the simulated linear drive:
     /// repeated moves, tables of h_a and h_b, fits of c_a and c_u.
+    #[command(allow_negative_numbers = true)]
     CalibrateCompensation {
         /// Base scene [default: the built-in scenes/linear_drive.toml].
         scene: Option<PathBuf>,
@@ -169,6 +176,7 @@ enum Command {
         sets: Vec<String>,
     },
     /// Identify an ARX model of the linear drive from its draw-wire sensor (seeds/001_…).
+    #[command(allow_negative_numbers = true)]
     Sysid {
         /// Record scene [default: the built-in scenes/linear_wire_sysid.toml].
         scene: Option<PathBuf>,
@@ -181,6 +189,7 @@ enum Command {
     },
     /// Ziegler–Nichols ultimate gain and period on the ARX model and on the simulated drive,
     /// and the P, PI, PD and PID gains of the paper's Table 1.
+    #[command(allow_negative_numbers = true)]
     TuneZn {
         /// Record scene [default: the built-in scenes/linear_wire_sysid.toml].
         scene: Option<PathBuf>,
@@ -192,6 +201,7 @@ enum Command {
         sets: Vec<String>,
     },
     /// The paper's experiment: the default path with P and SFC, encoder and MEMS feedback.
+    #[command(allow_negative_numbers = true)]
     Compare {
         /// Gain preset: tuned or paper.
         #[arg(long, default_value = "tuned")]
@@ -217,6 +227,7 @@ enum Command {
         sets: Vec<String>,
     },
     /// Validate a scene or a URDF without running it.
+    #[command(allow_negative_numbers = true)]
     Check {
         /// A scene (.toml) or a URDF (.urdf).
         file: PathBuf,

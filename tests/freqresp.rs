@@ -144,6 +144,9 @@ fn freqresp_refuses_bad_sweeps_with_one_line() {
     common::assert_bad_input(&run(&["--freqs", "0.1"]), &["--freqs"]);
     common::assert_bad_input(&run(&["--amplitude", "0.95"]), &["--amplitude", "--bias"]);
     common::assert_bad_input(&run(&["--amplitude=-1"]), &["--amplitude"]);
+    // A negative number after a flag is its value, refused by name (not an unknown `-0` flag).
+    common::assert_bad_input(&run(&["--amplitude", "-0.03"]), &["--amplitude -0.03"]);
+    common::assert_bad_input(&run(&["--freqs", "-1"]), &["frequency -1 Hz", "--freqs"]);
     common::assert_bad_input(&run(&["--amplitude", "1e-5"]), &["--amplitude"]);
     common::assert_bad_input(
         &run(&["--set", "rates.control_hz=5", "--freqs", "1"]),
