@@ -125,6 +125,11 @@ pub fn model_response(freq_hz: f64, omega_n: f64, delta_n: f64, k_qa: f64) -> Co
         / Complex::new(omega_n * omega_n - w * w, 2.0 * delta_n * omega_n * w)
 }
 
+/// The fitted window's length in whole periods at `freq_hz`: the least number covering `window_s`.
+fn whole_periods(window_s: f64, freq_hz: f64) -> f64 {
+    (window_s * freq_hz).ceil().max(1.0)
+}
+
 /// The phasor of `y` at `freq_hz` over the samples with t in [t0, t0 + n/f), n the least whole
 /// number of periods covering `window_s`: least squares on sin, cos, 1 and t.
 pub fn phasor(
@@ -135,8 +140,7 @@ pub fn phasor(
     t0: f64,
     window_s: f64,
 ) -> Complex<f64> {
-    let periods = (window_s * freq_hz).ceil().max(1.0);
-    let t1 = t0 + periods / freq_hz;
+    let t1 = t0 + whole_periods(window_s, freq_hz) / freq_hz;
     let sel: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= t0 && t[k] < t1).collect();
     let w = 2.0 * std::f64::consts::PI * freq_hz;
     let a = DMatrix::from_fn(sel.len(), 4, |r, c| {
@@ -224,8 +228,7 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
         let bias = towards_mid * arm.signum() * opts.bias;
         let mut points = Vec::with_capacity(freqs.len());
         for &f in &freqs {
-            let periods = (WINDOW_S * f).ceil().max(1.0);
-            let duration = T_ON_S + SETTLE_S + periods / f + 0.01;
+            let duration = T_ON_S + SETTLE_S + whole_periods(WINDOW_S, f) / f + 0.01;
             let signals = vec![
                 Signal::Step {
                     t_s: T_ON_S,
@@ -241,7 +244,7 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
                 },
             ];
             let context = format!("freqresp `{joint}` at {f} Hz");
-            let rec = open_loop_recording(source, &opts.sets, joint, signals, duration, &context)?;
+            let rec = open_loop_recording(&scene, &model, joint, signals, duration, &context)?;
             let t = rec.column("t");
             if let Some((lo, hi)) = model.joints[j].limits {
                 // The cushions and stops near the ends would be part of the fitted response.

@@ -153,8 +153,8 @@ pub fn halt_oscillation(t: &[f64], qd: &[f64], t0: f64, window_s: f64) -> Option
 
 /// Runs one open-loop experiment on `joint`: input `u` from `t_on` for `open_s`, then closed.
 fn experiment(
-    source: &SceneSource,
-    sets: &[String],
+    scene: &scene::Scene,
+    model: &crate::model::MachineModel,
     joint: &str,
     u: f64,
     t_on: f64,
@@ -167,8 +167,8 @@ fn experiment(
         duration_s: Some(open_s),
     };
     open_loop_recording(
-        source,
-        sets,
+        scene,
+        model,
         joint,
         vec![step],
         duration_s,
@@ -191,20 +191,20 @@ pub fn open_loop_scene(
     Ok((scene, model))
 }
 
-/// One open-loop run of the scene's machine for `duration_s`: `joint`'s valve gets `signals`,
-/// every other valve stays closed. Errors are prefixed with `context`.
+/// One open-loop run of an [`open_loop_scene`]'s machine for `duration_s`: `joint`'s valve gets
+/// `signals`, every other valve stays closed. Errors are prefixed with `context`.
 pub fn open_loop_recording(
-    source: &SceneSource,
-    sets: &[String],
+    scene: &scene::Scene,
+    model: &crate::model::MachineModel,
     joint: &str,
     signals: Vec<Signal>,
     duration_s: f64,
     context: &str,
 ) -> Result<Recording> {
-    let (mut scene, model) = open_loop_scene(source, sets)?;
+    let mut scene = scene.clone();
     scene.duration_s = duration_s;
     scene.inputs.insert(joint.to_string(), signals);
-    let mut sim = Sim::new(&scene, model)?;
+    let mut sim = Sim::new(&scene, model.clone())?;
     let mut rec = Recording::default();
     sim.run(&mut rec).map_err(|e| match e {
         Error::Numerical { t_s, msg } => Error::Numerical {
@@ -248,8 +248,8 @@ pub fn identify(
         for (i, dir) in [1.0, -1.0].into_iter().enumerate() {
             let u = dir * opts.input;
             let rec = experiment(
-                source,
-                &opts.sets,
+                &scene,
+                &model,
                 joint,
                 u,
                 t_on,
