@@ -183,6 +183,22 @@ impl FrictionParams {
 }
 
 impl FrictionParams {
+    /// [`FrictionParams::force`] and [`FrictionParams::slope`] at one velocity, sharing their
+    /// exponential and tanh (bit-identical to the two calls).
+    pub fn force_and_slope(&self, v_m_s: f64) -> (f64, f64) {
+        let x = v_m_s / self.stribeck_velocity_m_s;
+        let e = (-x * x).exp();
+        let level = self.coulomb_n + (self.static_n - self.coulomb_n) * e;
+        let dlevel = (self.static_n - self.coulomb_n) * e * (-2.0 * x / self.stribeck_velocity_m_s);
+        let th = (v_m_s / self.smoothing_velocity_m_s).tanh();
+        (
+            level * th + self.viscous_n_s_m * v_m_s,
+            dlevel * th
+                + level * (1.0 - th * th) / self.smoothing_velocity_m_s
+                + self.viscous_n_s_m,
+        )
+    }
+
     /// dF/dv of [`FrictionParams::force`] (N s/m).
     pub fn slope(&self, v_m_s: f64) -> f64 {
         let x = v_m_s / self.stribeck_velocity_m_s;
@@ -538,6 +554,29 @@ impl Actuator {
             cushion_n,
             total_n: pressure_n - friction_n + cushion_n,
         }
+    }
+
+    /// [`Actuator::force`] and [`Actuator::damping`] at one (L, v), in one pass.
+    pub fn force_and_damping(
+        &self,
+        s: &ActuatorState,
+        length_m: f64,
+        v_m_s: f64,
+    ) -> (CylinderForce, f64) {
+        let pressure_n = s.pa_pa * self.area_a_m2 - s.pb_pa * self.area_b_m2;
+        let (friction_n, slope) = self.cyl.friction.force_and_slope(v_m_s);
+        let piston = self.piston_position(length_m);
+        let cushion_damping = self.cushion_damping(piston, v_m_s);
+        let cushion_n = self.cushion_force(length_m, v_m_s);
+        (
+            CylinderForce {
+                pressure_n,
+                friction_n,
+                cushion_n,
+                total_n: pressure_n - friction_n + cushion_n,
+            },
+            slope.max(0.0) + cushion_damping,
+        )
     }
 
     /// Cushion damping inside the last `length_m` of each end when moving into it, and a stiff

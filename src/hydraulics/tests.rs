@@ -429,3 +429,40 @@ fn pump_ripple_reaches_an_open_chamber_at_pistons_times_speed() {
         "chamber ripple {amp} Pa of {supply_amp} Pa"
     );
 }
+
+#[test]
+fn force_and_damping_in_one_pass_equal_the_separate_calls_bit_for_bit() {
+    // Rule: the loop's shared evaluation of friction force and slope changes no output bit.
+    let a = actuator();
+    let s = ActuatorState {
+        pa_pa: 7.3e6,
+        pb_pa: 2.1e6,
+        ..Default::default()
+    };
+    let stroke = a.cyl.stroke_m;
+    for &piston in &[
+        -0.01,
+        0.0,
+        0.004,
+        0.5 * stroke,
+        stroke - 0.004,
+        stroke + 0.01,
+    ] {
+        for &v in &[-0.3, -0.01, -1e-4, -0.0, 0.0, 1e-6, 3e-3, 0.02, 0.4] {
+            let l = a.retracted_length_m + piston;
+            let (f, c) = a.force_and_damping(&s, l, v);
+            let f1 = a.force(&s, l, v);
+            assert_eq!(
+                f.total_n.to_bits(),
+                f1.total_n.to_bits(),
+                "force at s {piston}, v {v}"
+            );
+            assert_eq!(f.friction_n.to_bits(), f1.friction_n.to_bits());
+            assert_eq!(
+                c.to_bits(),
+                a.damping(l, v).to_bits(),
+                "damping at s {piston}, v {v}"
+            );
+        }
+    }
+}

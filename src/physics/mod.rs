@@ -96,6 +96,9 @@ pub struct Physics {
     coord_index: Vec<usize>,
     /// The URDF damping of each joint.
     base_damping: Vec<f64>,
+    /// World pose of each body, read once after every step (Rapier's rotation is normalised
+    /// into nalgebra's unit quaternion once, not at every query).
+    poses: Vec<Isometry3<f64>>,
 }
 
 impl Physics {
@@ -209,6 +212,7 @@ impl Physics {
             joint_handles,
             coord_index,
             base_damping: Vec::new(),
+            poses: Vec::new(),
         };
         physics.set_joint_positions(q0);
         // Rapier gives every angular DOF a default damping of 0.1; the machine's own (URDF
@@ -256,6 +260,15 @@ impl Physics {
         let (mb, _) = self.multibody_joints.get_mut(first).expect("joint handle");
         mb.forward_kinematics(&self.bodies, true);
         mb.update_rigid_bodies(&mut self.bodies, true);
+        self.read_poses();
+    }
+
+    /// Refreshes the pose cache from the Rapier bodies.
+    fn read_poses(&mut self) {
+        self.poses.clear();
+        for &h in &self.body_handles {
+            self.poses.push(iso_from_r(self.bodies[h].position()));
+        }
     }
 
     pub fn dt(&self) -> f64 {
@@ -280,13 +293,13 @@ impl Physics {
 
     /// World pose of a model body.
     pub fn body_pose(&self, b: usize) -> Isometry3<f64> {
-        iso_from_r(self.bodies[self.body_handles[b]].position())
+        self.poses[b]
     }
 
     /// World position and velocity of a point fixed on body `b` at `p_b` (body frame).
     pub fn point_state(&self, b: usize, p_b: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
         let rb = &self.bodies[self.body_handles[b]];
-        let p_w = iso_from_r(rb.position()) * Point3::from(*p_b);
+        let p_w = self.poses[b] * Point3::from(*p_b);
         let v_w = v_from_r(rb.velocity_at_point(v_to_r(&p_w.coords)));
         (p_w.coords, v_w)
     }
@@ -348,5 +361,6 @@ impl Physics {
             &(),
             &(),
         );
+        self.read_poses();
     }
 }

@@ -56,6 +56,11 @@ pub struct ActuatorSlot {
     /// World positions of the base and rod pins at the last physics step.
     pub p_base_w: Vector3<f64>,
     pub p_rod_w: Vector3<f64>,
+    /// ∂L/∂q_j for every joint j at the last physics step (m/rad or m/m).
+    pub arms: Vec<f64>,
+    /// The velocity-dependent forces' local damping at the last step's (L, v) (N s/m), which
+    /// the next step hands to the multibody's implicit joint damping.
+    pub damping_n_s_m: f64,
 }
 
 /// The simulation: model, scene, multibody and hydraulic state.
@@ -200,6 +205,8 @@ impl Sim {
                 rate_m_s: 0.0,
                 p_base_w: Vector3::zeros(),
                 p_rod_w: Vector3::zeros(),
+                arms: vec![0.0; model.joints.len()],
+                damping_n_s_m: 0.0,
             });
         }
         let tip = body_point(&model, &scene.output.tip_frame).expect("validated tip frame");
@@ -351,6 +358,9 @@ impl Sim {
         if sim.scene.hydraulics.enabled {
             sim.set_equilibrium_pressures().map_err(input_err)?;
         }
+        for a in &mut sim.actuators {
+            a.damping_n_s_m = a.act.damping(a.length_m, a.rate_m_s);
+        }
         Ok(sim)
     }
 
@@ -417,7 +427,7 @@ impl Sim {
                     beta * (act.area_a_m2.powi(2) / va + act.area_b_m2.powi(2) / vb)
                 })
                 .fold(0.0, f64::max);
-            let r = self.arm(a, a.joint);
+            let r = a.arms[a.joint];
             let omega = r.abs() * (k / m[(a.joint, a.joint)]).sqrt();
             if omega * dt >= 1.0 {
                 return Err(format!(
@@ -609,6 +619,7 @@ impl Sim {
         self.row = row;
     }
 
+    /// Each cylinder's pin positions, length, rate and arms ∂L/∂q_j from the multibody's pose.
     fn update_cylinder_kinematics(&mut self) {
         for a in &mut self.actuators {
             let (pb, vb) = self.physics.point_state(a.base.body, &a.base.p_b);
@@ -618,6 +629,9 @@ impl Sim {
             a.rate_m_s = d.dot(&(vr - vb)) / a.length_m;
             a.p_base_w = pb;
             a.p_rod_w = pr;
+            for j in 0..a.arms.len() {
+                a.arms[j] = cylinder_arm(&self.model, &self.physics, a, j);
+            }
         }
     }
 
@@ -644,15 +658,10 @@ impl Sim {
         for a in &self.actuators {
             // The velocity-dependent part (friction slope, cushion) goes to the multibody's
             // implicit joint damping c·r², r = ∂L/∂q; the explicit force is what remains.
-            let c = if hydraulics {
-                a.act.damping(a.length_m, a.rate_m_s)
-            } else {
-                0.0
-            };
+            let c = if hydraulics { a.damping_n_s_m } else { 0.0 };
             if c > 0.0 {
-                for j in 0..self.damping.len() {
-                    let r = self.arm(a, j);
-                    self.damping[j] += c * r * r;
+                for (d, r) in self.damping.iter_mut().zip(&a.arms) {
+                    *d += c * r * r;
                 }
             }
             let f_w = (a.p_rod_w - a.p_base_w) / a.length_m * (a.force.total_n + c * a.rate_m_s);
@@ -686,7 +695,8 @@ impl Sim {
                 let mean_rate = (a.length_m - l0) / dt;
                 a.act
                     .step_at(&mut a.state, a.u, l0, mean_rate, dt, substeps, t0);
-                a.force = a.act.force(&a.state, a.length_m, a.rate_m_s);
+                (a.force, a.damping_n_s_m) =
+                    a.act.force_and_damping(&a.state, a.length_m, a.rate_m_s);
             }
         }
         self.t_s = self.physics_steps as f64 * dt;
@@ -704,27 +714,7 @@ impl Sim {
         self.actuators
             .iter()
             .find(|a| a.joint == j)
-            .map(|a| self.arm(a, j))
-    }
-
-    /// ∂L/∂q_j of a cylinder at the current pose: how fast joint j lengthens it (m/rad or m/m).
-    fn arm(&self, a: &ActuatorSlot, j: usize) -> f64 {
-        let moves_rod = self.model.moves(j, a.rod.body);
-        let moves_base = self.model.moves(j, a.base.body);
-        if moves_rod == moves_base {
-            return 0.0;
-        }
-        let (o, axis) = self.physics.joint_axis_world(&self.model, j);
-        let dp = |p: &Vector3<f64>| match self.model.joints[j].kind {
-            JointKind::Prismatic => axis,
-            _ => axis.cross(&(p - o)),
-        };
-        let d = if moves_rod {
-            dp(&a.p_rod_w)
-        } else {
-            -dp(&a.p_base_w)
-        };
-        (a.p_rod_w - a.p_base_w).dot(&d) / a.length_m
+            .map(|a| a.arms[j])
     }
 
     /// Stops a run that has left the physical region, naming the time and the quantity.
@@ -885,6 +875,27 @@ impl Sim {
         }
         Ok(())
     }
+}
+
+/// ∂L/∂q_j of a cylinder at its pins' current world positions: how fast joint j lengthens it
+/// (m/rad or m/m).
+fn cylinder_arm(model: &MachineModel, physics: &Physics, a: &ActuatorSlot, j: usize) -> f64 {
+    let moves_rod = model.moves(j, a.rod.body);
+    let moves_base = model.moves(j, a.base.body);
+    if moves_rod == moves_base {
+        return 0.0;
+    }
+    let (o, axis) = physics.joint_axis_world(model, j);
+    let dp = |p: &Vector3<f64>| match model.joints[j].kind {
+        JointKind::Prismatic => axis,
+        _ => axis.cross(&(p - o)),
+    };
+    let d = if moves_rod {
+        dp(&a.p_rod_w)
+    } else {
+        -dp(&a.p_base_w)
+    };
+    (a.p_rod_w - a.p_base_w).dot(&d) / a.length_m
 }
 
 /// Pin-to-pin length of two anchors at joint coordinates q (m), from the model.
