@@ -120,3 +120,58 @@ fn adding_a_sensor_does_not_change_another_sensors_noise() {
     let (m, t) = (sa.column("link1_p_az"), sa.column("link1_p_az_true"));
     assert!(common::max_abs_diff(&m, &t) > 0.01);
 }
+
+#[test]
+fn the_loops_body_frame_readings_equal_the_world_frame_formula_in_motion() {
+    // Rule: the loop's ideal readings (each body's motion taken into its own axes once, the
+    // multibody's poses) equal SensorSuite::ideal_reading on the model's kinematics at the same
+    // q, q̇, q̈, to rounding (1e-9 m/s², 1e-12 rad/s), for tilted chips on both links while
+    // both joints accelerate.
+    let rpys = [[0.3, -1.1, 2.0], [3.1, 0.2, -0.7], [0.0, 0.0, 0.0]];
+    let mut chips = Vec::new();
+    for link in ["link1", "link2"] {
+        for (i, r) in rpys.iter().enumerate() {
+            chips.push(format!(
+                "{{name = \"{link}_c{i}\", link = \"{link}\", position_m = [0.02, 0.{}, 0.1], rpy_rad = [{}, {}, {}]}}",
+                i + 3,
+                r[0],
+                r[1],
+                r[2]
+            ));
+        }
+    }
+    let sets = [
+        "duration_s=0.7".to_string(),
+        "sensors.preset=\"ideal\"".to_string(),
+        format!("sensors.mems=[{}]", chips.join(", ")),
+        "estimation.estimators=[\"encoder\", \"truth\"]".into(),
+        // Both valves open from 0.5 s, so that at the end both links accelerate and turn.
+        "inputs.tilt=[{kind = \"step\", t_s = 0.5, duration_s = 1.0, value = 0.3}]".into(),
+    ];
+    let refs: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
+    let (_, sim) = common::run("hiab_valve_steps.toml", &refs);
+    assert!(
+        sim.qd.iter().all(|w| w.abs() > 0.01) && sim.qdd.iter().all(|a| a.abs() > 0.01),
+        "both joints should move: qd {:?}, qdd {:?}",
+        sim.qd,
+        sim.qdd
+    );
+    let mut motions = Vec::new();
+    sim.model
+        .body_motions_into(&sim.q, &sim.qd, &sim.qdd, &mut motions);
+    let g = sim.gravity_w;
+    let s = sim.sensors.as_ref().unwrap();
+    for (i, c) in s.chips.iter().enumerate() {
+        let (f, w) = SensorSuite::ideal_reading(&c.x_bs, &motions[c.body], &g);
+        for k in 0..3 {
+            assert!(
+                (s.ideal[i][k] - f[k]).abs() < 1e-9,
+                "{} axis {k}: {} vs {}",
+                c.spec.name,
+                s.ideal[i][k],
+                f[k]
+            );
+        }
+        assert!((s.ideal[i][3] - w.x).abs() < 1e-12, "{} gx", c.spec.name);
+    }
+}

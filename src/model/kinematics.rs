@@ -61,11 +61,23 @@ impl MachineModel {
     /// The motion of every body for joint positions, rates and accelerations, written into
     /// `out` (resized to the number of bodies; the root is fixed at the world origin).
     pub fn body_motions_into(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut Vec<BodyMotion>) {
+        self.body_motions_at_poses(&self.body_poses(q), qd, qdd, out);
+    }
+
+    /// [`MachineModel::body_motions_into`] with the bodies' world poses already known (the
+    /// multibody's, in the loop), so that only rates and accelerations are propagated.
+    pub fn body_motions_at_poses(
+        &self,
+        x_wb: &[Isometry3<f64>],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut Vec<BodyMotion>,
+    ) {
         out.clear();
         out.resize(self.bodies.len(), BodyMotion::rest());
         for (j, joint) in self.joints.iter().enumerate() {
             let p = out[joint.parent_body];
-            let x_wc = p.x_wb * joint.x_pj * self.joint_motion(j, q[j]);
+            let x_wc = x_wb[joint.child_body];
             let a = x_wc.rotation * joint.axis_j.into_inner();
             let r = x_wc.translation.vector - p.x_wb.translation.vector;
             let mut c = BodyMotion {

@@ -296,6 +296,11 @@ impl Physics {
         self.poses[b]
     }
 
+    /// World poses of all model bodies, as of the last step.
+    pub fn body_poses(&self) -> &[Isometry3<f64>] {
+        &self.poses
+    }
+
     /// World position and velocity of a point fixed on body `b` at `p_b` (body frame).
     pub fn point_state(&self, b: usize, p_b: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
         let rb = &self.bodies[self.body_handles[b]];

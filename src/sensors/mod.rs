@@ -15,7 +15,7 @@ pub mod encoder;
 pub mod filters;
 pub mod mems;
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::model::kinematics::BodyMotion;
@@ -312,6 +312,17 @@ pub struct PlacedChip {
     pub chip: MemsChip,
     /// Which of [ax, ay, az, gx] the chip has.
     pub has: [bool; 4],
+    /// The chip axes' rotation from its body's frame, transposed (body → chip).
+    r_sb: Matrix3<f64>,
+}
+
+/// A body's motion in its own axes, for the chips on it: ω, α, the origin's acceleration less
+/// gravity (m/s²).
+#[derive(Clone, Copy, Debug, Default)]
+struct BodyFrameMotion {
+    w: Vector3<f64>,
+    dw: Vector3<f64>,
+    a_minus_g: Vector3<f64>,
 }
 
 /// All sensors of a run and their latest readings.
@@ -331,6 +342,9 @@ pub struct SensorSuite {
     pub rate_hz: f64,
     /// The chips' error model (after the preset and the scene's overrides).
     pub errors: crate::sensors::mems::MemsErrors,
+    /// The bodies that carry chips, and (scratch) each body's motion in its own axes.
+    chip_bodies: Vec<usize>,
+    body_motion: Vec<BodyFrameMotion>,
 }
 
 impl SensorSuite {
@@ -356,11 +370,13 @@ impl SensorSuite {
                         spec.rpy_rad[2],
                     ),
                 );
+                let x_bs = frame.x_bf * x_fs;
                 PlacedChip {
                     chip: MemsChip::new(&errors, rate, seed, &spec.name),
                     has: Axis::ALL.map(|a| spec.axes.contains(&a)),
                     body: frame.body,
-                    x_bs: frame.x_bf * x_fs,
+                    r_sb: x_bs.rotation.to_rotation_matrix().into_inner().transpose(),
+                    x_bs,
                     spec,
                 }
             })
@@ -376,7 +392,12 @@ impl SensorSuite {
             .map(|j| Encoder::new(&enc_spec, seed, &format!("encoder_{}", j.name)))
             .collect();
         let n = chips.len();
+        let mut chip_bodies: Vec<usize> = chips.iter().map(|c| c.body).collect();
+        chip_bodies.sort_unstable();
+        chip_bodies.dedup();
         SensorSuite {
+            chip_bodies,
+            body_motion: vec![BodyFrameMotion::default(); model.bodies.len()],
             chips,
             encoders,
             measured: vec![[0.0; 4]; n],
@@ -399,10 +420,30 @@ impl SensorSuite {
         (r_ws.inverse() * (a - g_w), r_ws.inverse() * m.w_w)
     }
 
-    /// Samples every chip from the bodies' motion.
+    /// Samples every chip from the bodies' motion. The motion is first taken into each body's
+    /// own axes (one rotation per body), so that each chip's specific force is a + α × d +
+    /// ω × (ω × d) − g at its offset d in the body, turned into the chip's axes: the same
+    /// quantity as [`SensorSuite::ideal_reading`] (equal to rounding; tested).
     pub fn sample_mems(&mut self, motions: &[BodyMotion], g_w: &Vector3<f64>) {
+        for &b in &self.chip_bodies {
+            let m = &motions[b];
+            let r_bw = m
+                .x_wb
+                .rotation
+                .to_rotation_matrix()
+                .into_inner()
+                .transpose();
+            self.body_motion[b] = BodyFrameMotion {
+                w: r_bw * m.w_w,
+                dw: r_bw * m.dw_w,
+                a_minus_g: r_bw * (m.a_w - g_w),
+            };
+        }
         for (i, c) in self.chips.iter_mut().enumerate() {
-            let (f, w) = Self::ideal_reading(&c.x_bs, &motions[c.body], g_w);
+            let m = &self.body_motion[c.body];
+            let d = &c.x_bs.translation.vector;
+            let f_b = m.a_minus_g + m.dw.cross(d) + m.w.cross(&m.w.cross(d));
+            let (f, w) = (c.r_sb * f_b, c.r_sb * m.w);
             self.ideal[i] = [f.x, f.y, f.z, w.x];
             self.measured[i] = c.chip.sample_axes(&f, &w, c.has);
         }

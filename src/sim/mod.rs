@@ -529,8 +529,12 @@ impl Sim {
     /// Samples the MEMS chips from the current multibody state.
     fn sample_mems(&mut self) {
         if let Some(s) = &mut self.sensors {
-            self.model
-                .body_motions_into(&self.q, &self.qd, &self.qdd, &mut self.motions);
+            self.model.body_motions_at_poses(
+                self.physics.body_poses(),
+                &self.qd,
+                &self.qdd,
+                &mut self.motions,
+            );
             s.sample_mems(&self.motions, &self.gravity_w);
         }
     }
