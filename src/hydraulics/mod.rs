@@ -545,15 +545,7 @@ impl Actuator {
 
     /// The force on the anchors at the current pressures, length and rate.
     pub fn force(&self, s: &ActuatorState, length_m: f64, v_m_s: f64) -> CylinderForce {
-        let pressure_n = s.pa_pa * self.area_a_m2 - s.pb_pa * self.area_b_m2;
-        let friction_n = self.cyl.friction.force(v_m_s);
-        let cushion_n = self.cushion_force(length_m, v_m_s);
-        CylinderForce {
-            pressure_n,
-            friction_n,
-            cushion_n,
-            total_n: pressure_n - friction_n + cushion_n,
-        }
+        self.force_with_friction(s, length_m, v_m_s, self.cyl.friction.force(v_m_s))
     }
 
     /// [`Actuator::force`] and [`Actuator::damping`] at one (L, v), in one pass.
@@ -563,20 +555,30 @@ impl Actuator {
         length_m: f64,
         v_m_s: f64,
     ) -> (CylinderForce, f64) {
-        let pressure_n = s.pa_pa * self.area_a_m2 - s.pb_pa * self.area_b_m2;
         let (friction_n, slope) = self.cyl.friction.force_and_slope(v_m_s);
-        let piston = self.piston_position(length_m);
-        let cushion_damping = self.cushion_damping(piston, v_m_s);
-        let cushion_n = self.cushion_force(length_m, v_m_s);
+        let cushion_damping = self.cushion_damping(self.piston_position(length_m), v_m_s);
         (
-            CylinderForce {
-                pressure_n,
-                friction_n,
-                cushion_n,
-                total_n: pressure_n - friction_n + cushion_n,
-            },
+            self.force_with_friction(s, length_m, v_m_s, friction_n),
             slope.max(0.0) + cushion_damping,
         )
+    }
+
+    /// The anchor force given the friction force at rate v.
+    fn force_with_friction(
+        &self,
+        s: &ActuatorState,
+        length_m: f64,
+        v_m_s: f64,
+        friction_n: f64,
+    ) -> CylinderForce {
+        let pressure_n = s.pa_pa * self.area_a_m2 - s.pb_pa * self.area_b_m2;
+        let cushion_n = self.cushion_force(length_m, v_m_s);
+        CylinderForce {
+            pressure_n,
+            friction_n,
+            cushion_n,
+            total_n: pressure_n - friction_n + cushion_n,
+        }
     }
 
     /// Cushion damping inside the last `length_m` of each end when moving into it, and a stiff
