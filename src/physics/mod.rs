@@ -248,6 +248,7 @@ impl Physics {
     /// Sets the joint coordinates (the multibody at rest there).
     pub fn set_joint_positions(&mut self, q: &[f64]) {
         let Some(&first) = self.joint_handles.first() else {
+            self.read_poses();
             return;
         };
         for (j, &h) in self.joint_handles.iter().enumerate() {
