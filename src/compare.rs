@@ -42,14 +42,9 @@ fn ka_margins(sim: &Sim, feedback: &str, table_i: &[JointFigures]) -> Vec<Option
     let chain = if feedback == "encoder" {
         AccelChain::Encoder
     } else {
-        // The latency the chips apply: whole samples at their rate.
-        let rate = sim
-            .sensors
-            .as_ref()
-            .map_or(sim.scene.rates.control_hz, |s| s.rate_hz);
         AccelChain::Mems {
             bandwidth_hz: errors.accel.bandwidth_hz,
-            latency_s: errors.latency_samples(rate) as f64 / rate,
+            latency_s: sim.chip_latency_s(),
         }
     };
     sim.actuators

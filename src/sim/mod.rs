@@ -56,8 +56,6 @@ pub struct ActuatorSlot {
     /// World positions of the base and rod pins at the last physics step.
     pub p_base_w: Vector3<f64>,
     pub p_rod_w: Vector3<f64>,
-    /// ∂L/∂q_j for every joint j at the last physics step (m/rad or m/m).
-    pub arms: Vec<f64>,
     /// The velocity-dependent forces' local damping at the last step's (L, v) (N s/m), which
     /// the next step hands to the multibody's implicit joint damping.
     pub damping_n_s_m: f64,
@@ -205,7 +203,6 @@ impl Sim {
                 rate_m_s: 0.0,
                 p_base_w: Vector3::zeros(),
                 p_rod_w: Vector3::zeros(),
-                arms: vec![0.0; model.joints.len()],
                 damping_n_s_m: 0.0,
             });
         }
@@ -290,13 +287,8 @@ impl Sim {
         );
         // The lag the MEMS estimators predict over: the latency the chips apply (whole samples
         // at their rate) plus the gyro filter's group delay.
-        let errors = scene.sensors.errors();
-        let sample_hz = sim
-            .sensors
-            .as_ref()
-            .map_or(scene.rates.control_hz, |s| s.rate_hz);
-        let bw = errors.gyro.bandwidth_hz;
-        let lag = errors.latency_samples(sample_hz) as f64 / sample_hz
+        let bw = scene.sensors.errors().gyro.bandwidth_hz;
+        let lag = sim.chip_latency_s()
             + if bw > 0.0 && bw.is_finite() {
                 std::f64::consts::SQRT_2 / (std::f64::consts::TAU * bw)
             } else {
@@ -404,6 +396,16 @@ impl Sim {
         Ok(())
     }
 
+    /// The transport latency the MEMS chips apply (s): the scene's latency in whole samples at
+    /// the chips' rate.
+    pub fn chip_latency_s(&self) -> f64 {
+        let rate = self
+            .sensors
+            .as_ref()
+            .map_or(self.scene.rates.control_hz, |s| s.rate_hz);
+        self.scene.sensors.errors().latency_samples(rate) as f64 / rate
+    }
+
     /// Number of colliders in the physics world.
     pub fn collider_count(&self) -> usize {
         self.physics.collider_count()
@@ -427,7 +429,7 @@ impl Sim {
                     beta * (act.area_a_m2.powi(2) / va + act.area_b_m2.powi(2) / vb)
                 })
                 .fold(0.0, f64::max);
-            let r = a.arms[a.joint];
+            let r = cylinder_arm(&self.model, &self.physics, a, a.joint);
             let omega = r.abs() * (k / m[(a.joint, a.joint)]).sqrt();
             if omega * dt >= 1.0 {
                 return Err(format!(
@@ -623,7 +625,7 @@ impl Sim {
         self.row = row;
     }
 
-    /// Each cylinder's pin positions, length, rate and arms ∂L/∂q_j from the multibody's pose.
+    /// Each cylinder's pin positions, length and rate from the multibody's pose.
     fn update_cylinder_kinematics(&mut self) {
         for a in &mut self.actuators {
             let (pb, vb) = self.physics.point_state(a.base.body, &a.base.p_b);
@@ -633,9 +635,6 @@ impl Sim {
             a.rate_m_s = d.dot(&(vr - vb)) / a.length_m;
             a.p_base_w = pb;
             a.p_rod_w = pr;
-            for j in 0..a.arms.len() {
-                a.arms[j] = cylinder_arm(&self.model, &self.physics, a, j);
-            }
         }
     }
 
@@ -664,7 +663,8 @@ impl Sim {
             // implicit joint damping c·r², r = ∂L/∂q; the explicit force is what remains.
             let c = if hydraulics { a.damping_n_s_m } else { 0.0 };
             if c > 0.0 {
-                for (d, r) in self.damping.iter_mut().zip(&a.arms) {
+                for (j, d) in self.damping.iter_mut().enumerate() {
+                    let r = cylinder_arm(&self.model, &self.physics, a, j);
                     *d += c * r * r;
                 }
             }
@@ -718,7 +718,7 @@ impl Sim {
         self.actuators
             .iter()
             .find(|a| a.joint == j)
-            .map(|a| a.arms[j])
+            .map(|a| cylinder_arm(&self.model, &self.physics, a, j))
     }
 
     /// Stops a run that has left the physical region, naming the time and the quantity.
