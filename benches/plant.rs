@@ -18,7 +18,7 @@ fn plant(c: &mut Criterion) {
         b.iter(|| {
             let mut sim = Sim::new(&scene, model.clone()).expect("sim");
             sim.run(&mut NullSink).expect("run");
-            sim.physics_steps
+            sim.physics_steps()
         })
     });
 }

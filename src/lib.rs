@@ -1,28 +1,44 @@
 //! boomlab: a testbed for hydraulic manipulators with MEMS-based motion sensing.
 //!
-//! The machine is a URDF ([`model`]) simulated as a Rapier multibody ([`physics`]) driven by
-//! valve-controlled cylinders ([`hydraulics`]) in a fixed-rate loop ([`sim`]) that a scene
-//! ([`scene`]) configures; runs write telemetry ([`telemetry`]). [`identify`] reproduces the
-//! HIAB paper's Table I on the simulated machine.
+//! The library is layered; a module imports only the layers above it in this list (held by
+//! `tests/layering.rs`):
+//!
+//! 1. [`error`], [`numerics`]: errors; signals and pure numerics (filters, modes, phasors,
+//!    ARX, Allan deviation), no simulation;
+//! 2. [`model`]: the machine from its URDF; 3. [`hydraulics`]: valves, cylinders, friction
+//!    (no Rapier); 4. [`physics`]: the Rapier multibody, the only Rapier user;
+//! 5. [`sensors`]: MEMS chips, encoders, position sensors; 6. [`estimation`];
+//! 7. [`control`]: joint controllers, paths, presets, the drive and wire loops, one PID;
+//! 8. [`scene`]: the scene schema and its checks; 9. [`telemetry`]: sinks and summaries;
+//! 10. [`sim`]: the fixed-rate loop; 11. [`viz`]: Rerun recordings;
+//! 12. [`experiments`]: the papers' procedures (`run`, `identify`, `freqresp`, `tune`,
+//!     `compare`, `calibrate`, `sysid`, `tune_zn`, `allan`, `bench`) over a shared toolkit.
+//!
+//! The command line (`src/main.rs`, `src/cli/`) sits on top.
 
-pub mod allan;
-pub mod bench;
-pub mod compare;
-pub mod control;
 pub mod error;
-pub mod estimation;
-pub mod freqresp;
-pub mod hydraulics;
-pub mod identify;
-pub mod linear;
+pub mod numerics;
+
 pub mod model;
+
+pub mod hydraulics;
+
 pub mod physics;
-pub mod run;
-pub mod scene;
+
 pub mod sensors;
-pub mod sim;
+
+pub mod estimation;
+
+pub mod control;
+
+pub mod scene;
+
 pub mod telemetry;
-pub mod tune;
+
+pub mod sim;
+
 pub mod viz;
+
+pub mod experiments;
 
 pub use error::{Error, Result};

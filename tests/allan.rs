@@ -2,7 +2,7 @@
 //! static default (SCC1300-like) axis gives back the white-noise density and the bias
 //! instability within 20 %, on the accelerometer and on the gyro (IEEE 952).
 
-use boomlab::allan::{allan, AllanAxis};
+use boomlab::experiments::allan::{allan, AllanAxis};
 use boomlab::sensors::mems::MemsErrors;
 
 #[test]

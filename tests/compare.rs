@@ -6,9 +6,14 @@
 
 mod common;
 
-use boomlab::compare::{compare, gain_table, path_run, path_sets};
-use boomlab::identify::JointFigures;
-use boomlab::scene::SceneSource;
+use boomlab::control::joint::ControllerKind;
+use boomlab::control::joint_model::JointFigures;
+use boomlab::control::presets::GainPreset;
+use boomlab::estimation::EstimatorKind;
+use boomlab::experiments::compare::compare;
+use boomlab::experiments::toolkit::path::{gain_map, path_run, PathConfig};
+use boomlab::scene::{self, SceneSource};
+use boomlab::telemetry::Channel;
 
 fn table_i() -> Vec<JointFigures> {
     // Any Table I will do for the damping column, which is not asserted here.
@@ -29,7 +34,7 @@ fn table_i() -> Vec<JointFigures> {
 #[test]
 fn tuned_gains_track_the_path_stably_and_alike_from_both_sources() {
     let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
-    let rows = compare(&src, "tuned", &table_i(), None, &[]).unwrap();
+    let rows = compare(&src, GainPreset::Tuned, &table_i(), None, &[]).unwrap();
     assert_eq!(rows.len(), 4);
     for r in &rows {
         assert!(
@@ -57,23 +62,29 @@ fn tuned_gains_track_the_path_stably_and_alike_from_both_sources() {
 #[test]
 fn halving_the_time_step_changes_max_e_c_by_less_than_two_percent() {
     let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
-    for kind in ["p", "sfc"] {
-        let k = format!("control.kind=\"{kind}\"");
+    for kind in [ControllerKind::P, ControllerKind::Sfc] {
         let e = |hz: &str| {
-            let sets = vec![
-                k.clone(),
-                "control.gains=\"tuned\"".into(),
-                "control.kp={}".into(),
-                format!("rates.physics_hz={hz}"),
-            ];
-            let run = path_run(&src, &sets).unwrap();
+            let (base, model) = scene::load(&src, &[format!("rates.physics_hz={hz}")]).unwrap();
+            let cfg = PathConfig {
+                gains: GainPreset::Tuned,
+                ..PathConfig::custom(
+                    kind,
+                    EstimatorKind::Encoder,
+                    Default::default(),
+                    Default::default(),
+                )
+            };
+            let run = path_run(&cfg.apply(&base, &model).unwrap(), &model).unwrap();
             assert!(run.stable);
-            run.rec.column("e_c").into_iter().fold(0.0, f64::max)
+            run.rec
+                .series(Channel::TrackingError)
+                .into_iter()
+                .fold(0.0, f64::max)
         };
         let (coarse, fine) = (e("500"), e("1000"));
         assert!(
             (coarse - fine).abs() / fine < 0.02,
-            "{kind}: {coarse} vs {fine} m"
+            "{kind:?}: {coarse} vs {fine} m"
         );
     }
 }
@@ -84,15 +95,25 @@ fn acceleration_feedback_lets_kp_rise_above_the_p_limit_on_the_path() {
     // control at 1.3× its tuned limit is not stable while state feedback with Ka = 0.006 on both
     // joints is, and tracks better than P at its limit (e_c ∝ 1/Kp: about 1/1.3).
     let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
-    let tuned = boomlab::control::tuned_gains().unwrap();
+    let tuned = boomlab::control::presets::tuned_gains().unwrap();
+    let (base, model) = scene::load(&src, &[]).unwrap();
     for (fb, joints) in &tuned {
+        let kind = if fb == "mems" {
+            EstimatorKind::Mems
+        } else {
+            EstimatorKind::Encoder
+        };
         let at = |factor: f64, ka: f64| {
-            let kp = gain_table(joints.iter().map(|(j, g)| (j, factor * g.p_kp_limit)));
-            let ka = gain_table(joints.keys().map(|j| (j, ka)));
-            let run = path_run(&src, &path_sets(&[], "sfc", fb, &kp, &ka)).unwrap();
+            let kp = gain_map(joints.iter().map(|(j, g)| (j, factor * g.p_kp_limit)));
+            let ka = gain_map(joints.keys().map(|j| (j, ka)));
+            let cfg = PathConfig::custom(ControllerKind::Sfc, kind, kp, ka);
+            let run = path_run(&cfg.apply(&base, &model).unwrap(), &model).unwrap();
             (
                 run.stable,
-                run.rec.column("e_c").into_iter().fold(0.0, f64::max),
+                run.rec
+                    .series(Channel::TrackingError)
+                    .into_iter()
+                    .fold(0.0, f64::max),
             )
         };
         let (p_ok, p_e) = at(1.0, 0.0);

@@ -16,7 +16,7 @@ fn oil_delivered_balances_displacement_plus_compression_in_the_valve_step_run() 
             "inputs.tilt.1.value=-0.15",
         ],
     );
-    for a in &sim.actuators {
+    for a in sim.actuators() {
         let n = &a.name;
         let len = rec.column(&format!("{n}_cyl_len"));
         let (pa, pb) = (

@@ -7,7 +7,8 @@ mod common;
 
 use std::process::Command;
 
-use boomlab::linear::sysid;
+use boomlab::experiments::toolkit::wire as sysid;
+use boomlab::experiments::tune_zn::closed_loop_agreement;
 use boomlab::scene::SceneSource;
 
 fn src(name: &str) -> SceneSource {
@@ -63,7 +64,7 @@ fn pid_step_has_no_steady_state_error_and_the_model_loop_agrees() {
         ("linear_wire_pid_step.toml", 80.0),
         ("linear_wire_pid_sine.toml", 95.0),
     ] {
-        let (fit, r, y, _) = sysid::closed_loop_agreement(&id.arx, &src(scene), &[]).unwrap();
+        let (fit, r, y, _) = closed_loop_agreement(&id.arx, &src(scene), &[]).unwrap();
         assert!(fit >= min_fit, "{scene}: fit {fit:.2} %");
         if scene.contains("step") {
             let n = r.len();

@@ -3,8 +3,8 @@
 
 mod common;
 
-use boomlab::freqresp::{freqresp, FreqRespOptions, Sweep};
-use boomlab::identify::{identify, IdentifyOptions};
+use boomlab::experiments::freqresp::{freqresp, FreqRespOptions, Sweep};
+use boomlab::experiments::toolkit::table_i::{identify, IdentifyOptions};
 use boomlab::scene::SceneSource;
 use std::f64::consts::PI;
 use std::process::Command;
@@ -58,7 +58,7 @@ fn the_low_frequency_response_and_the_first_resonance_are_the_halt_experiments_m
         assert_eq!(p.freq_hz, 1.0);
         let w = 2.0 * PI;
         let rate_gain = p.joints[joint].gain / w;
-        let model = boomlab::freqresp::model_response(1.0, wn, dn, k).norm() / w;
+        let model = boomlab::control::joint_model::model_response(1.0, wn, dn, k).norm() / w;
         assert!(
             (rate_gain / model - 1.0).abs() < 0.15,
             "{joint}: |q̇/u| at 1 Hz {rate_gain:.3} vs the halt mode's {model:.3}"

@@ -103,7 +103,7 @@ tip_frame = "rod_end"
         urdf.display()
     );
     let (rec, sim) = run_text(&d, "linear.toml", &text);
-    let a = &sim.actuators[0].act;
+    let a = &sim.actuators()[0].act;
     let v_sim = {
         let (t, q) = (rec.column("t"), rec.column("rod_q"));
         let sel: Vec<usize> = (0..t.len()).filter(|&k| t[k] > 0.3).collect();

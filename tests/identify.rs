@@ -3,7 +3,8 @@
 
 mod common;
 
-use boomlab::identify::{identify, IdentifyOptions, PAPER_TABLE_I};
+use boomlab::control::joint_model::PAPER_TABLE_I;
+use boomlab::experiments::toolkit::table_i::{identify, IdentifyOptions};
 use boomlab::scene::SceneSource;
 
 #[test]
@@ -43,7 +44,7 @@ fn the_matrix_pencil_recovers_a_known_two_mode_signal() {
             m(17.0, 0.05, 0.1, 0.3) + m(40.0, 0.08, 0.06, -1.0) + 0.01
         })
         .collect();
-    let modes = boomlab::identify::pencil_modes(&x, ts, 5);
+    let modes = boomlab::numerics::pencil::pencil_modes(&x, ts, 5);
     assert_eq!(modes.len(), 2, "{modes:?}");
     assert!(
         (modes[0].omega_n - 17.0).abs() < 1e-6 && (modes[0].zeta - 0.05).abs() < 1e-6,

@@ -5,14 +5,14 @@
 
 mod common;
 
-use boomlab::linear::calibrate;
+use boomlab::experiments::calibrate;
 use boomlab::scene::SceneSource;
 
 /// (final error from the reference sensor in m, the model's corrected set point in m).
 fn final_error(scene: &str, sets: &[&str]) -> (f64, f64) {
     let (_, sim) = common::run(scene, sets);
-    let (d, _) = sim.drive.as_ref().expect("a drive scene");
-    (d.ref_position_m - d.scene.set_point_m, d.set_point_m)
+    let d = sim.drive_outcome().expect("a drive scene");
+    (d.ref_position_m - d.set_point_m, d.corrected_set_point_m)
 }
 
 #[test]

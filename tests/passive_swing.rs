@@ -70,13 +70,13 @@ fn rk4(m: &MachineModel, g: &Vector3<f64>, q0: &[f64], t_end: f64, h: f64) -> Ve
 #[test]
 fn mechanical_energy_is_conserved_in_the_passive_swing() {
     let (rec, sim) = common::run("hiab_passive_swing.toml", &[]);
-    let g = sim.gravity_w;
+    let g = sim.gravity_w();
     let (q1, q2) = (rec.column("lift_q"), rec.column("tilt_q"));
     let (v1, v2) = (rec.column("lift_qd"), rec.column("tilt_qd"));
     // Energy from the model (independent of Rapier's body velocities) and from Rapier's bodies.
     let e_model: Vec<f64> = (0..q1.len())
         .map(|k| {
-            sim.model
+            sim.model()
                 .mechanical_energy(&[q1[k], q2[k]], &[v1[k], v2[k]], &g)
         })
         .collect();
@@ -85,10 +85,10 @@ fn mechanical_energy_is_conserved_in_the_passive_swing() {
     // The scale: the largest kinetic energy of the swing (potential turned into motion).
     let ke_max = (0..q1.len())
         .map(|k| {
-            sim.model
+            sim.model()
                 .mechanical_energy(&[q1[k], q2[k]], &[v1[k], v2[k]], &g)
                 - sim
-                    .model
+                    .model()
                     .mechanical_energy(&[q1[k], q2[k]], &[0.0, 0.0], &g)
         })
         .fold(0.0, f64::max);
@@ -110,7 +110,7 @@ fn mismatch(hz: &str) -> (f64, f64) {
     let rate = format!("rates.physics_hz={hz}");
     let (rec, sim) = common::run("hiab_passive_swing.toml", &["duration_s=2", &rate]);
     let q0 = [rec.column("lift_q")[0], rec.column("tilt_q")[0]];
-    let reference = rk4(&sim.model, &sim.gravity_w, &q0, 2.0, 1e-3);
+    let reference = rk4(sim.model(), &sim.gravity_w(), &q0, 2.0, 1e-3);
     let t = rec.column("t");
     let (q1, q2) = (rec.column("lift_q"), rec.column("tilt_q"));
     let mut worst: f64 = 0.0;

@@ -7,7 +7,7 @@
 mod common;
 
 use boomlab::control::kinematics::Boom2;
-use boomlab::control::quintic;
+use boomlab::control::path::quintic;
 
 #[test]
 fn quintic_segments_are_rest_to_rest() {
@@ -25,7 +25,7 @@ fn p_control_tracks_the_default_path_stably_from_either_feedback() {
     for fb in ["encoder", "mems"] {
         let f = format!("estimation.feedback=\"{fb}\"");
         let (rec, sim) = common::run("hiab_path_p_encoder.toml", &[&f]);
-        let boom = Boom2::from_model(&sim.model, "payload").unwrap();
+        let boom = Boom2::from_model(sim.model(), "payload").unwrap();
         assert!((boom.l1 - 1.6).abs() < 1e-12 && (boom.l2 - 1.65).abs() < 1e-12);
         let (q1, q2) = (rec.column("lift_q"), rec.column("tilt_q"));
         let (x, y) = (rec.column("tip_x"), rec.column("tip_y"));
@@ -69,7 +69,7 @@ fn eq_14_with_the_identified_table_i_gives_the_papers_predicted_damping() {
     // identified Table I must give the same within 0.03.
     let src = boomlab::scene::SceneSource::from_file(&common::scene_path("hiab_valve_steps.toml"))
         .unwrap();
-    let ids = boomlab::identify::identify(&src, &Default::default()).unwrap();
+    let ids = boomlab::experiments::toolkit::table_i::identify(&src, &Default::default()).unwrap();
     let d = |j: &str, ka: f64| {
         let f = &ids[j].figures;
         (2.0 * f.delta_n + ka * f.k_qa_rad_s * f.omega_n_rad_s) / 2.0

@@ -13,9 +13,9 @@ fn pinocchio_follows_the_same_passive_swing() {
     let src =
         boomlab::scene::SceneSource::from_file(&common::scene_path("hiab_passive_swing.toml"))
             .unwrap();
-    let run = boomlab::run::run_scene(
+    let run = boomlab::experiments::run::run_scene(
         &src,
-        &boomlab::run::RunOptions {
+        &boomlab::experiments::run::RunOptions {
             out_dir: Some(out.clone()),
             ..Default::default()
         },

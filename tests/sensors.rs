@@ -45,10 +45,10 @@ fn at_rest_any_mounting_reads_plus_g_up_within_one_lsb() {
     sets.push("estimation.estimators=[\"encoder\", \"truth\"]".into());
     let refs: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
     let (_, sim) = common::run("hiab_valve_steps.toml", &refs);
-    let s = sim.sensors.as_ref().unwrap();
+    let s = sim.sensors().unwrap();
     let lsb = 9.80665 / 1800.0;
     for (i, c) in s.chips.iter().enumerate() {
-        let x_wb = sim.model.body_poses(&sim.q)[c.body];
+        let x_wb = sim.model().body_poses(sim.q())[c.body];
         let r_ws = x_wb.rotation * c.x_bs.rotation;
         let up_in_chip = r_ws.inverse() * Vector3::new(0.0, 0.0, G);
         for k in 0..3 {
@@ -151,16 +151,16 @@ fn the_loops_body_frame_readings_equal_the_world_frame_formula_in_motion() {
     let refs: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
     let (_, sim) = common::run("hiab_valve_steps.toml", &refs);
     assert!(
-        sim.qd.iter().all(|w| w.abs() > 0.01) && sim.qdd.iter().all(|a| a.abs() > 0.01),
+        sim.qd().iter().all(|w| w.abs() > 0.01) && sim.qdd().iter().all(|a| a.abs() > 0.01),
         "both joints should move: qd {:?}, qdd {:?}",
-        sim.qd,
-        sim.qdd
+        sim.qd(),
+        sim.qdd()
     );
     let mut motions = Vec::new();
-    sim.model
-        .body_motions_into(&sim.q, &sim.qd, &sim.qdd, &mut motions);
-    let g = sim.gravity_w;
-    let s = sim.sensors.as_ref().unwrap();
+    sim.model()
+        .body_motions_into(sim.q(), sim.qd(), sim.qdd(), &mut motions);
+    let g = sim.gravity_w();
+    let s = sim.sensors().unwrap();
     for (i, c) in s.chips.iter().enumerate() {
         let (f, w) = SensorSuite::ideal_reading(&c.x_bs, &motions[c.body], &g);
         for k in 0..3 {

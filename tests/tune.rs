@@ -5,9 +5,9 @@
 
 mod common;
 
-use boomlab::control::tuned_gains;
+use boomlab::control::presets::tuned_gains;
+use boomlab::experiments::tune::tune;
 use boomlab::scene::SceneSource;
-use boomlab::tune::tune;
 
 #[test]
 fn the_tuned_preset_is_what_the_procedure_finds() {

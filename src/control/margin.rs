@@ -17,8 +17,8 @@
 
 use nalgebra::Complex;
 
-use crate::identify::JointFigures;
-use crate::sensors::filters::FD_ACCELERATION;
+use crate::control::joint_model::JointFigures;
+use crate::numerics::filters::FD_ACCELERATION;
 
 /// The acceleration estimate fed back.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -22,7 +22,7 @@ use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::model::{JointKind, MachineModel};
-use crate::sensors::filters::{dead_zone, Gma, History6, FD_ACCELERATION, FD_VELOCITY};
+use crate::numerics::filters::{dead_zone, Gma, History6, FD_ACCELERATION, FD_VELOCITY};
 use crate::sensors::{Axis, SensorSuite};
 
 /// Estimated joint position, rate and acceleration (rad, rad/s, rad/s²).
@@ -51,7 +51,7 @@ pub trait Estimator {
 }
 
 /// The estimator names a scene may use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EstimatorKind {
     Mems,

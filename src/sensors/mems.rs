@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::filters::Biquad;
+use crate::numerics::filters::Biquad;
 
 /// Standard gravity (m/s²), the "g" of data sheets.
 pub const G0: f64 = 9.80665;

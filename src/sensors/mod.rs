@@ -12,8 +12,9 @@
 //! Encoders sit on the joints and read the joint angle.
 
 pub mod encoder;
-pub mod filters;
 pub mod mems;
+pub mod position;
+pub mod wire;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};

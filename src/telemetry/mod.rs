@@ -8,9 +8,13 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 
-/// Receives the telemetry of a run: the column names once, then one row per control tick.
+mod channel;
+
+pub use channel::{Channel, Columns, CylinderSignal, Quantity};
+
+/// Receives the telemetry of a run: the column layout once, then one row per control tick.
 pub trait Sink {
-    fn begin(&mut self, columns: &[String]) -> Result<()>;
+    fn begin(&mut self, columns: &Columns) -> Result<()>;
     fn row(&mut self, values: &[f64]) -> Result<()>;
     /// The `sensors.csv` columns (called once, after `begin`, when the run has sensors).
     fn begin_sensors(&mut self, _columns: &[String]) -> Result<()> {
@@ -30,7 +34,7 @@ pub trait Sink {
 pub struct NullSink;
 
 impl Sink for NullSink {
-    fn begin(&mut self, _: &[String]) -> Result<()> {
+    fn begin(&mut self, _: &Columns) -> Result<()> {
         Ok(())
     }
     fn row(&mut self, _: &[f64]) -> Result<()> {
@@ -45,13 +49,16 @@ impl Sink for NullSink {
 #[derive(Clone, Debug, Default)]
 pub struct Recording {
     pub columns: Vec<String>,
+    /// The channel of each column (empty for the sensor table).
+    pub channels: Vec<Channel>,
     pub rows: Vec<Vec<f64>>,
     pub sensors: Option<Box<Recording>>,
 }
 
 impl Sink for Recording {
-    fn begin(&mut self, columns: &[String]) -> Result<()> {
-        self.columns = columns.to_vec();
+    fn begin(&mut self, columns: &Columns) -> Result<()> {
+        self.columns = columns.names.clone();
+        self.channels = columns.channels.clone();
         Ok(())
     }
     fn row(&mut self, values: &[f64]) -> Result<()> {
@@ -83,6 +90,20 @@ impl Recording {
         let i = self
             .index(name)
             .unwrap_or_else(|| panic!("no telemetry column `{name}` in {:?}", self.columns));
+        self.rows.iter().map(|r| r[i]).collect()
+    }
+
+    /// The column of a channel, if the run has it.
+    pub fn channel(&self, ch: Channel) -> Option<usize> {
+        self.channels.iter().position(|c| *c == ch)
+    }
+
+    /// A channel's values over the run; panics if the run has no such channel (an internal
+    /// error: the experiment asked for a quantity its scene does not log).
+    pub fn series(&self, ch: Channel) -> Vec<f64> {
+        let i = self
+            .channel(ch)
+            .unwrap_or_else(|| panic!("no telemetry channel {ch:?} in {:?}", self.columns));
         self.rows.iter().map(|r| r[i]).collect()
     }
 
@@ -182,7 +203,10 @@ pub struct Summary {
 impl Summary {
     /// e_c per segment, for segments [t0, t1) given as boundaries.
     pub fn segments_from(rec: &Recording, bounds: &[(f64, f64)]) -> Vec<SegmentSummary> {
-        let (Some(ie), Some(it)) = (rec.index("e_c"), rec.index("t")) else {
+        let (Some(ie), Some(it)) = (
+            rec.channel(Channel::TrackingError),
+            rec.channel(Channel::Time),
+        ) else {
             return Vec::new();
         };
         bounds
@@ -207,7 +231,7 @@ impl Summary {
 
     /// (max, RMS) of the `e_c` column, if the run tracked a path.
     pub fn e_c_from(rec: &Recording) -> (Option<f64>, Option<f64>) {
-        let Some(i) = rec.index("e_c") else {
+        let Some(i) = rec.channel(Channel::TrackingError) else {
             return (None, None);
         };
         if rec.rows.is_empty() {
@@ -219,34 +243,35 @@ impl Summary {
         (Some(max), Some(rms))
     }
 
-    /// Joint figures from a recording's `J_*` columns.
+    /// Joint figures from a recording's joint channels; `joints` are the model's joint names.
     pub fn joints_from(
         rec: &Recording,
         joints: &[String],
     ) -> std::collections::BTreeMap<String, JointSummary> {
         let mut out = std::collections::BTreeMap::new();
-        let max_abs = |name: &str| -> Option<f64> {
-            rec.index(name)
+        let max_abs = |ch: Channel| -> Option<f64> {
+            rec.channel(ch)
                 .map(|i| rec.rows.iter().map(|r| r[i].abs()).fold(0.0, f64::max))
         };
-        let max = |name: &str| -> Option<f64> {
-            rec.index(name).map(|i| {
+        let max = |ch: Channel| -> Option<f64> {
+            rec.channel(ch).map(|i| {
                 rec.rows
                     .iter()
                     .map(|r| r[i])
                     .fold(f64::NEG_INFINITY, f64::max)
             })
         };
-        for j in joints {
+        for (jn, j) in joints.iter().enumerate() {
             let q = rec
-                .index(&format!("{j}_q"))
+                .channel(Channel::Joint(jn, Quantity::Q))
                 .map(|i| rec.rows.iter().map(|r| r[i]).collect::<Vec<_>>());
             let Some(q) = q.filter(|q| !q.is_empty()) else {
                 continue;
             };
             let q_err: Option<Vec<f64>> = rec
-                .index(&format!("{j}_q_ref"))
+                .channel(Channel::Reference(jn))
                 .map(|i| rec.rows.iter().zip(&q).map(|(r, qv)| r[i] - qv).collect());
+            let cyl = |s| Channel::Cylinder(jn, s);
             out.insert(
                 j.clone(),
                 JointSummary {
@@ -254,11 +279,11 @@ impl Summary {
                     q_end_rad: *q.last().unwrap(),
                     q_min_rad: q.iter().copied().fold(f64::INFINITY, f64::min),
                     q_max_rad: q.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                    qd_max_abs_rad_s: max_abs(&format!("{j}_qd")).unwrap_or(0.0),
-                    u_max_abs: max_abs(&format!("{j}_u")),
-                    pa_max_pa: max(&format!("{j}_pa")),
-                    pb_max_pa: max(&format!("{j}_pb")),
-                    cyl_force_max_abs_n: max_abs(&format!("{j}_cyl_force")),
+                    qd_max_abs_rad_s: max_abs(Channel::Joint(jn, Quantity::Qd)).unwrap_or(0.0),
+                    u_max_abs: max_abs(cyl(CylinderSignal::Command)),
+                    pa_max_pa: max(cyl(CylinderSignal::PressureA)),
+                    pb_max_pa: max(cyl(CylinderSignal::PressureB)),
+                    cyl_force_max_abs_n: max_abs(cyl(CylinderSignal::Force)),
                     q_err_max_rad: q_err
                         .as_ref()
                         .map(|e| e.iter().fold(0.0, |m, v| f64::max(m, v.abs()))),

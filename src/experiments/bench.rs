@@ -6,6 +6,8 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::Result;
+use crate::estimation::EstimatorKind;
+use crate::experiments::toolkit::outputs::check_row_memory;
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
 use crate::telemetry::{NullSink, Recording};
@@ -42,21 +44,31 @@ pub struct BenchResult {
 }
 
 /// Runs a scene `repeats` times (building the simulation outside the timing) and reports the
-/// median.
+/// median. `plant`: the plant alone, without sensors and with only the `truth` estimator.
 pub fn bench(
     source: &SceneSource,
     sets: &[String],
     repeats: usize,
     sink: BenchSink,
+    plant: bool,
 ) -> Result<BenchResult> {
     let (scene, model) = scene::load(source, sets)?;
+    let scene = if plant {
+        scene.patched(&model, |s| {
+            s.sensors.enabled = false;
+            s.estimation.estimators = Some(vec![EstimatorKind::Truth]);
+            s.estimation.feedback = EstimatorKind::Truth;
+        })?
+    } else {
+        scene
+    };
     let repeats = repeats.max(1);
     let mut walls = Vec::with_capacity(repeats);
     let (mut steps, mut sim_time) = (0, 0.0);
     for _ in 0..repeats {
         let mut sim = Sim::new(&scene, model.clone())?;
         if sink != BenchSink::Null {
-            crate::run::check_row_memory(source, &sim)?;
+            check_row_memory(source, &sim)?;
         }
         match sink {
             BenchSink::Null => {
@@ -91,8 +103,8 @@ pub fn bench(
                 let _ = std::fs::remove_file(&path);
             }
         }
-        steps = sim.physics_steps;
-        sim_time = sim.t_s;
+        steps = sim.physics_steps();
+        sim_time = sim.time_s();
     }
     walls.sort_by(f64::total_cmp);
     let median = walls[walls.len() / 2];

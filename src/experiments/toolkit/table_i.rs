@@ -1,5 +1,5 @@
 //! Table I of the HIAB paper, identified on the simulated machine the way the paper did it
-//! (Sect. II.B): per joint, with the other valve closed,
+//! (Sect. II.B), shared by `identify` and `compare`: per joint, with the other valve closed,
 //!
 //! * K_qa: the steady joint velocity per unit valve input under a constant open-loop input,
 //!   in both directions (the slope of a least-squares line through q(t) over a window that
@@ -9,21 +9,19 @@
 //!   decrement Λ over one period gives δ = Λ/√(4π² + Λ²), and ω_n = ω_d/√(1 − δ²).
 //!
 //! With Coulomb friction the decay is not exactly exponential, so δ depends on the amplitude
-//! (REFERENCE §7): the first full period after the halt is used, as an experimenter reading the
-//! first peaks of a recording would.
+//! (Armstrong-Hélouvry, Dupont & Canudas de Wit 1994): the first full period after the halt is
+//! used, as an experimenter reading the first peaks of a recording would.
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
-
+use crate::control::joint_model::JointFigures;
 use crate::error::{Error, Result};
-use crate::scene::{self, SceneSource, Signal};
-use crate::sim::Sim;
-use crate::telemetry::Recording;
-
-/// The paper's Table I (joint 1 = lift, joint 2 = tilt): (ω_n rad/s, δ_n, K_qa rad/s).
-pub const PAPER_TABLE_I: [(&str, f64, f64, f64); 2] =
-    [("lift", 18.0, 0.05, 1.3), ("tilt", 18.0, 0.05, 1.9)];
+use crate::experiments::toolkit::open_loop::{open_loop_recording, open_loop_scene};
+use crate::model::MachineModel;
+use crate::numerics::pencil::pencil_modes;
+use crate::numerics::signal::Signal;
+use crate::scene::{Scene, SceneSource};
+use crate::telemetry::{Channel, Quantity, Recording};
 
 #[derive(Clone, Debug)]
 pub struct IdentifyOptions {
@@ -45,14 +43,6 @@ impl Default for IdentifyOptions {
     }
 }
 
-/// The identified figures of one joint, as `identify --json` prints them.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct JointFigures {
-    pub omega_n_rad_s: f64,
-    pub delta_n: f64,
-    pub k_qa_rad_s: f64,
-}
-
 /// Everything measured on one joint.
 #[derive(Clone, Debug)]
 pub struct JointIdentification {
@@ -71,62 +61,6 @@ fn slope(t: &[f64], y: &[f64]) -> f64 {
     let num: f64 = t.iter().zip(y).map(|(a, b)| (a - mt) * (b - my)).sum();
     let den: f64 = t.iter().map(|a| (a - mt).powi(2)).sum();
     num / den
-}
-
-/// One damped mode found in a signal: x(t) ∋ 2|r| e^{−σt} cos(ω_d t + φ).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Mode {
-    /// Undamped natural frequency |s| (rad/s).
-    pub omega_n: f64,
-    /// Damping ratio −Re(s)/|s|.
-    pub zeta: f64,
-    /// Amplitude of the mode at the window's start (signal units).
-    pub amplitude: f64,
-}
-
-/// The damped oscillatory modes of a uniformly sampled signal, by the matrix-pencil method
-/// (Hua & Sarkar 1990): poles z = e^{sTs} from the rank-`order` shift structure of the signal's
-/// Hankel matrix, amplitudes by least squares. Sorted by frequency.
-pub fn pencil_modes(x: &[f64], ts: f64, order: usize) -> Vec<Mode> {
-    use nalgebra::{Complex, DMatrix, DVector};
-    let n = x.len();
-    if n < 3 * order + 3 {
-        return Vec::new();
-    }
-    let l = n / 3;
-    let y = DMatrix::from_fn(n - l, l + 1, |i, j| x[i + j]);
-    let svd = y.svd(false, true);
-    let Some(vt) = svd.v_t else { return Vec::new() };
-    let m = order.min(vt.nrows());
-    let v = vt.rows(0, m).transpose(); // (l+1) × m
-    let v1 = v.rows(0, l).into_owned();
-    let v2 = v.rows(1, l).into_owned();
-    let Ok(pinv) = v1.pseudo_inverse(1e-12) else {
-        return Vec::new();
-    };
-    let a = pinv * v2; // m × m, eigenvalues = poles
-    let poles = a.complex_eigenvalues();
-    // Amplitudes: x[k] = Σ r_i z_i^k, least squares.
-    let zs: Vec<Complex<f64>> = poles.iter().copied().collect();
-    let vand = DMatrix::from_fn(n, zs.len(), |k, i| zs[i].powu(k as u32));
-    let rhs = DVector::from_iterator(n, x.iter().map(|&v| Complex::new(v, 0.0)));
-    let Ok(res) = vand.svd(true, true).solve(&rhs, 1e-12) else {
-        return Vec::new();
-    };
-    let mut modes: Vec<Mode> = zs
-        .iter()
-        .zip(res.iter())
-        .filter_map(|(z, r)| {
-            let s = z.ln() / ts;
-            (s.im > 1e-6 && z.norm() > 0.0).then(|| Mode {
-                omega_n: s.norm(),
-                zeta: -s.re / s.norm(),
-                amplitude: 2.0 * r.norm(),
-            })
-        })
-        .collect();
-    modes.sort_by(|p, q| p.omega_n.total_cmp(&q.omega_n));
-    modes
 }
 
 /// (ω_n, δ_n) of the oscillation after a halt: the lowest-frequency mode of the joint velocity
@@ -153,8 +87,8 @@ pub fn halt_oscillation(t: &[f64], qd: &[f64], t0: f64, window_s: f64) -> Option
 
 /// Runs one open-loop experiment on `joint`: input `u` from `t_on` for `open_s`, then closed.
 fn experiment(
-    scene: &scene::Scene,
-    model: &crate::model::MachineModel,
+    scene: &Scene,
+    model: &MachineModel,
     joint: &str,
     u: f64,
     t_on: f64,
@@ -174,46 +108,6 @@ fn experiment(
         duration_s,
         &format!("identify `{joint}` with input {u}"),
     )
-}
-
-/// The scene with its controller, path, stand loops and inputs removed: the machine, its
-/// hydraulics, sensors and initial pose stay.
-pub fn open_loop_scene(
-    source: &SceneSource,
-    sets: &[String],
-) -> Result<(scene::Scene, crate::model::MachineModel)> {
-    let (mut scene, model) = scene::load(source, sets)?;
-    scene.control = None;
-    scene.path = None;
-    scene.drive = None;
-    scene.wire = None;
-    scene.inputs.clear();
-    Ok((scene, model))
-}
-
-/// One open-loop run of an [`open_loop_scene`]'s machine for `duration_s`: `joint`'s valve gets
-/// `signals`, every other valve stays closed. Errors are prefixed with `context`.
-pub fn open_loop_recording(
-    scene: &scene::Scene,
-    model: &crate::model::MachineModel,
-    joint: &str,
-    signals: Vec<Signal>,
-    duration_s: f64,
-    context: &str,
-) -> Result<Recording> {
-    let mut scene = scene.clone();
-    scene.duration_s = duration_s;
-    scene.inputs.insert(joint.to_string(), signals);
-    let mut sim = Sim::new(&scene, model.clone())?;
-    let mut rec = Recording::default();
-    sim.run(&mut rec).map_err(|e| match e {
-        Error::Numerical { t_s, msg } => Error::Numerical {
-            t_s,
-            msg: format!("{context}: {msg}"),
-        },
-        other => Error::Input(format!("{context}: {other}")),
-    })?;
-    Ok(rec)
 }
 
 /// Identifies every actuated joint of the scene's machine.
@@ -256,9 +150,10 @@ pub fn identify(
                 opts.open_s,
                 t_on + opts.open_s + after_halt,
             )?;
-            let t = rec.column("t");
-            let q = rec.column(&format!("{joint}_q"));
-            let qd = rec.column(&format!("{joint}_qd"));
+            let jn = model.joint_index(joint).expect("an actuated joint");
+            let t = rec.series(Channel::Time);
+            let q = rec.series(Channel::Joint(jn, Quantity::Q));
+            let qd = rec.series(Channel::Joint(jn, Quantity::Qd));
             // Steady velocity: slope of q over the open time after the start-up transient.
             let (w0, w1) = (t_on + 0.35, t_on + opts.open_s);
             let sel: Vec<usize> = (0..t.len()).filter(|&n| t[n] >= w0 && t[n] < w1).collect();

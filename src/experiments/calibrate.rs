@@ -4,12 +4,16 @@
 //! multiplier k = u / y_final that would have put the rod at u; c_a (cubic in h_b) and c_u
 //! (linear in u) are fitted so that c_a(h_b) c_u(u) ≈ k.
 
+use std::path::{Path, PathBuf};
+
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use super::Compensation;
+use crate::control::drive::Compensation;
+use crate::control::loops::DriveOutcome;
 use crate::error::{Error, Result};
-use crate::scene::{self, SceneSource};
+use crate::model::MachineModel;
+use crate::scene::{self, Scene, SceneSource};
 use crate::sim::Sim;
 use crate::telemetry::NullSink;
 
@@ -96,25 +100,19 @@ pub struct Calibration {
     pub max_fit_error_m: f64,
 }
 
-/// Runs one move of the base scene with overrides; returns the finished simulation.
-pub fn run_move(source: &SceneSource, sets: &[String]) -> Result<Sim> {
-    let (scene, model) = scene::load(source, sets)?;
+/// Runs one move of a drive scene; returns what it measured.
+pub fn run_move(scene: &Scene, model: &MachineModel) -> Result<DriveOutcome> {
     if scene.drive.is_none() {
         return Err(Error::Input(format!(
             "{}: not a linear-drive scene (no [drive] table)",
-            source.path.display()
+            scene.file.display()
         )));
     }
-    let mut sim = Sim::new(&scene, model)?;
+    let mut sim = Sim::new(scene, model.clone())?;
     sim.run(&mut NullSink)?;
-    Ok(sim)
-}
-
-/// What a finished drive run measured: (h_a, h_b, final reference position, set point).
-pub fn outcome(sim: &Sim) -> Option<(f64, f64, f64, f64)> {
-    sim.drive
-        .as_ref()
-        .map(|(d, _)| (d.h_a, d.h_b, d.ref_position_m, d.scene.set_point_m))
+    Ok(sim
+        .drive_outcome()
+        .expect("a drive scene has the drive controller"))
 }
 
 /// Least squares `a x ≈ b` by SVD.
@@ -174,8 +172,9 @@ pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Cali
             "calibrate-compensation: needs at least 4 distinct pressures, 2 distinct set points and 1 repeat (a cubic c_a, a linear c_u)".into(),
         ));
     }
+    let (base, model) = scene::load(source, &opts.sets)?;
     {
-        let (scene, model) = scene::load(source, &opts.sets)?;
+        let scene = &base;
         if let Some(d) = &scene.drive {
             let j = model.joint_index(&d.joint).expect("validated");
             let y0 = scene.initial_positions(&model)[j];
@@ -194,15 +193,16 @@ pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Cali
             let (mut va, mut vb) = (Vec::new(), Vec::new());
             for r in 0..opts.repeats {
                 let seed = 1 + r as u64;
-                let mut sets = opts.sets.clone();
-                sets.extend([
-                    format!("seed={seed}"),
-                    format!("hydraulics.supply_pressure_pa={p:e}"),
-                    format!("drive.set_point_m={u}"),
-                    "drive.compensation=false".into(),
-                ]);
-                let sim = run_move(source, &sets)?;
-                let (ha, hb, y, _) = outcome(&sim).expect("a drive scene");
+                let sc = base.patched(&model, |s| {
+                    s.seed = seed;
+                    s.hydraulics.supply_pressure_pa = p;
+                    if let Some(d) = s.drive.as_mut() {
+                        d.set_point_m = u;
+                        d.compensation = false;
+                    }
+                })?;
+                let o = run_move(&sc, &model)?;
+                let (ha, hb, y) = (o.h_a, o.h_b, o.ref_position_m);
                 va.push(ha);
                 vb.push(hb);
                 moves.push(Move {
@@ -304,6 +304,35 @@ pub fn case_scene(
     doc.insert("drive".into(), toml::Value::Table(drive));
     let body = toml::to_string_pretty(&doc).map_err(|e| e.to_string())?;
     Ok((name, body))
+}
+
+/// The set points (m) and pressures (Pa) of the shipped compensation scenes, each with the
+/// compensation off and on.
+pub const CASE_SET_POINTS_M: [f64; 2] = [0.080, 0.110];
+pub const CASE_PRESSURES_PA: [f64; 3] = [5e6, 9e6, 11e6];
+
+/// Writes the twelve `linear_comp_*` scenes (set points × pressures × compensation off/on)
+/// with the fitted coefficients into `dir` (created); returns the files written.
+pub fn write_case_scenes(dir: &Path, base_text: &str, c: &Compensation) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut written = Vec::new();
+    for u in CASE_SET_POINTS_M {
+        for p in CASE_PRESSURES_PA {
+            for on in [false, true] {
+                let (name, body) = case_scene(base_text, p, u, on, c).map_err(Error::Input)?;
+                let path = dir.join(format!("{name}.toml"));
+                let text = format!(
+                    "# Written by `boomlab calibrate-compensation --write-scenes` from the linear-drive\n# base scene (scenes/linear_drive.toml, documented there): u = {:.0} mm, p0 = {:.0} MPa,\n# set-point compensation {} (Rybarczyk eq. 2), c_a and c_u fitted on the simulated stand.\n{body}",
+                    u * 1e3,
+                    p / 1e6,
+                    if on { "on" } else { "off" }
+                );
+                std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
+                written.push(path);
+            }
+        }
+    }
+    Ok(written)
 }
 
 #[cfg(test)]

@@ -1,69 +1,12 @@
-//! The draw-wire sensor on the electrohydraulic actuator (`../shared/seeds/001_…`, REFERENCE
-//! §3) and the loop that runs on it at the identification rate: the multisine excitation of
-//! eq. (9) for identification, or a PID on the wire reading.
-//!
-//! Sensor model (WDS-300-like): the wire, a spring k_w between the rod and the drum, and the
-//! drum with its spring motor, an effective mass m_d = J/r² with viscous drag, make the drum's
-//! position a second-order low-pass of the rod's (ω_n = √(k_w/m_d), damping ζ); the spring
-//! motor's constant tension stretches the wire by a constant, removed by the zero at mounting.
-//! A 0.8 mm steel wire of ≈0.3 m (EA/L ≈ 1.7e5 N/m) on a drum of 5 g effective mass gives
-//! ω_n ≈ 2π·900 Hz; the potentiometer's voltage over the 300 mm range is read by a 12-bit ADC
-//! (0.073 mm). All plausible, the paper gives no figures.
+//! The loop on the draw-wire sensor's reading, at the identification rate (the draw-wire
+//! paper, Sect. 3): the multisine excitation of its eq. (9) for identification, or a P or PID
+//! loop on the reading (its Table 1 gains).
 
 use serde::{Deserialize, Serialize};
 
-use crate::scene::Signal;
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WireSensorScene {
-    /// Measuring range (m): WDS-300, 300 mm.
-    pub range_m: f64,
-    /// ADC resolution over the range (bits).
-    pub adc_bits: u32,
-    /// Wire-drum natural frequency (Hz) and damping ratio.
-    pub natural_hz: f64,
-    pub damping: f64,
-}
-
-impl Default for WireSensorScene {
-    fn default() -> Self {
-        WireSensorScene {
-            range_m: 0.300,
-            adc_bits: 12,
-            natural_hz: 900.0,
-            damping: 0.05,
-        }
-    }
-}
-
-/// The drum position as a second-order follower of the rod. ω_n lies three orders above
-/// anything the 50 ms loop sees, so the drum is evaluated in the low-frequency expansion of
-/// x_d/x = 1/(1 + 2ζ s/ω_n + s²/ω_n²): x_d = x − (2ζ/ω_n) ẋ − ((1 − 4ζ²)/ω_n²) ẍ.
-#[derive(Clone, Debug)]
-pub struct WireSensor {
-    pub spec: WireSensorScene,
-    pub drum_m: f64,
-}
-
-impl WireSensor {
-    pub fn new(spec: WireSensorScene, x0: f64) -> Self {
-        WireSensor { spec, drum_m: x0 }
-    }
-
-    /// The drum with the rod at x, moving at v with acceleration a.
-    pub fn update(&mut self, x: f64, v: f64, a: f64) {
-        let w = 2.0 * std::f64::consts::PI * self.spec.natural_hz;
-        let z = self.spec.damping;
-        self.drum_m = x - 2.0 * z / w * v - (1.0 - 4.0 * z * z) / (w * w) * a;
-    }
-
-    /// The ADC reading (m), quantised over the range.
-    pub fn reading(&self) -> f64 {
-        let lsb = self.spec.range_m / f64::from(1u32 << self.spec.adc_bits.min(31));
-        (self.drum_m.clamp(0.0, self.spec.range_m) / lsb).round() * lsb
-    }
-}
+use crate::control::pid::{AntiWindup, Derivative, Pid, PidGains};
+use crate::numerics::signal::Signal;
+use crate::sensors::wire::WireSensorScene;
 
 /// What the loop on the wire reading does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -201,46 +144,65 @@ impl WireScene {
 #[derive(Clone, Debug)]
 pub struct WireLoop {
     pub scene: WireScene,
-    pub sensor: WireSensor,
+    /// The joint whose valve the loop commands.
+    pub joint: usize,
     pub u: f64,
     pub reference_m: f64,
+    /// The sensor's reading at the last tick (m).
+    pub reading_m: f64,
     /// The reading the loop last used (m).
     pub sampled_m: f64,
-    integral: f64,
-    d_filtered: f64,
-    last_e: Option<f64>,
+    pid: Option<Pid>,
     ticks_per_sample: usize,
     tick: usize,
 }
 
-pub const WIRE_COLUMNS: [&str; 4] = ["wire_reading", "wire_sampled", "wire_reference", "wire_u"];
+/// The PID of a `kind = "pid"` wire loop: filtered error derivative, clamping anti-windup.
+pub fn wire_pid(control: &WireControl) -> Option<Pid> {
+    match *control {
+        WireControl::Pid {
+            kp,
+            ki,
+            kd,
+            derivative_filter_s,
+            ..
+        } => Some(Pid::new(
+            PidGains { kp, ki, kd },
+            Derivative::Error {
+                filter_s: Some(derivative_filter_s),
+            },
+            AntiWindup::Clamp,
+        )),
+        _ => None,
+    }
+}
 
 impl WireLoop {
-    pub fn new(scene: WireScene, x0: f64, control_hz: f64) -> Self {
-        let sensor = WireSensor::new(scene.sensor.clone(), x0);
+    pub fn new(scene: WireScene, joint: usize, x0: f64, control_hz: f64) -> Self {
         WireLoop {
             ticks_per_sample: (scene.sample_s * control_hz).round() as usize,
-            sensor,
+            pid: wire_pid(&scene.control),
             scene,
+            joint,
             u: 0.0,
             reference_m: x0,
+            reading_m: x0,
             sampled_m: x0,
-            integral: 0.0,
-            d_filtered: 0.0,
-            last_e: None,
             tick: 0,
         }
     }
 
-    /// One control tick at t; returns the held valve command.
-    pub fn update(&mut self, t: f64) -> f64 {
+    /// One control tick at t with the sensor's current reading (m); returns the held valve
+    /// command.
+    pub fn update(&mut self, t: f64, reading_m: f64) -> f64 {
+        self.reading_m = reading_m;
         let k = self.tick;
         self.tick += 1;
         if !k.is_multiple_of(self.ticks_per_sample) {
             return self.u;
         }
         let h = self.scene.sample_s;
-        let y = self.sensor.reading();
+        let y = reading_m;
         self.sampled_m = y;
         self.u = match &self.scene.control {
             WireControl::Multisine {
@@ -262,25 +224,10 @@ impl WireLoop {
                 self.reference_m = reference.iter().map(|s| s.value(t)).sum();
                 kp * (self.reference_m - y)
             }
-            WireControl::Pid {
-                kp,
-                ki,
-                kd,
-                derivative_filter_s,
-                reference,
-            } => {
+            WireControl::Pid { reference, .. } => {
                 self.reference_m = reference.iter().map(|s| s.value(t)).sum();
-                let e = self.reference_m - y;
-                let raw_d = self.last_e.map_or(0.0, |l| (e - l) / h);
-                self.last_e = Some(e);
-                let a = h / (derivative_filter_s + h);
-                self.d_filtered += a * (raw_d - self.d_filtered);
-                let unsat = kp * e + ki * (self.integral + e * h) + kd * self.d_filtered;
-                let u = unsat.clamp(-1.0, 1.0);
-                if u == unsat {
-                    self.integral += e * h;
-                }
-                u
+                let pid = self.pid.as_mut().expect("a PID loop has its PID");
+                pid.update(self.reference_m - y, h, 0.0)
             }
         }
         .clamp(-1.0, 1.0);
@@ -288,30 +235,6 @@ impl WireLoop {
     }
 
     pub fn fill_row(&self, row: &mut Vec<f64>) {
-        row.extend([
-            self.sensor.reading(),
-            self.sampled_m,
-            self.reference_m,
-            self.u,
-        ]);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_drum_lags_a_moving_rod_and_quantises_to_the_adc_step() {
-        // Rule: at constant speed the drum lags by 2ζ/ω_n · v; the reading is a multiple of
-        // 0.3 m / 4096 within one step of the drum.
-        let mut s = WireSensor::new(WireSensorScene::default(), 0.1);
-        let v = 0.2;
-        s.update(0.15, v, 0.0);
-        let lag = 2.0 * 0.05 / (2.0 * std::f64::consts::PI * 900.0) * v;
-        assert!((0.15 - s.drum_m - lag).abs() < 1e-12, "{}", s.drum_m);
-        let lsb = 0.3 / 4096.0;
-        let r = s.reading() / lsb;
-        assert!((r - r.round()).abs() < 1e-9 && (s.reading() - s.drum_m).abs() <= 0.5 * lsb);
+        row.extend([self.reading_m, self.sampled_m, self.reference_m, self.u]);
     }
 }

@@ -16,11 +16,9 @@
 //! here h is in SI units (m/s), and ∫ a dt is a velocity change.
 
 use nalgebra::{Matrix4, Vector4};
-pub mod calibrate;
-pub mod sysid;
-pub mod wire;
-
 use serde::{Deserialize, Serialize};
+
+use crate::control::pid::{AntiWindup, Derivative, Pid, PidGains};
 
 /// The simplified drive model inside the controller (eqs. 5–12), SI units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,7 +64,7 @@ impl Default for DriveModelParams {
 /// PID on the model's position error (command per metre, per metre-second, per metre/second).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct PidGains {
+pub struct DrivePid {
     /// Proportional gain (1/m); default 1 / (proportional_band · u).
     pub kp: Option<f64>,
     /// Without `kp`: the valve leaves saturation this fraction of u before the set point, so
@@ -77,10 +75,10 @@ pub struct PidGains {
     pub kd: f64,
 }
 
-impl Default for PidGains {
+impl Default for DrivePid {
     fn default() -> Self {
         // The model is an integrator: P control alone settles it without error.
-        PidGains {
+        DrivePid {
             kp: None,
             proportional_band: 0.4,
             ki: 0.0,
@@ -89,7 +87,7 @@ impl Default for PidGains {
     }
 }
 
-impl PidGains {
+impl DrivePid {
     pub fn kp_for(&self, set_point_m: f64) -> f64 {
         self.kp
             .unwrap_or(1.0 / (self.proportional_band * set_point_m))
@@ -151,7 +149,7 @@ pub struct DriveScene {
     #[serde(default)]
     pub model: DriveModelParams,
     #[serde(default)]
-    pub pid: PidGains,
+    pub pid: DrivePid,
     /// Resolution of the magnetostrictive reference sensor (m); it is never used in control.
     #[serde(default = "default_ref_resolution")]
     pub reference_resolution_m: f64,
@@ -361,18 +359,6 @@ impl DriveModel {
     }
 }
 
-/// The controller's signals, logged each tick.
-pub const COLUMNS: [&str; 8] = [
-    "drive_y_model",
-    "drive_v_model",
-    "drive_set_point",
-    "drive_accel",
-    "drive_h_a",
-    "drive_h_b",
-    "drive_ref_position",
-    "drive_phase",
-];
-
 /// Rybarczyk's controller: model, PID, acceleration integrals and set-point correction.
 #[derive(Clone, Debug)]
 pub struct Rybarczyk {
@@ -390,8 +376,7 @@ pub struct Rybarczyk {
     /// Last bias-corrected acceleration (m/s²) and last reference reading (m).
     pub accel: f64,
     pub ref_position_m: f64,
-    integral: f64,
-    last_err: Option<f64>,
+    pid: Pid,
     /// 0 standstill, 1 moving (integrating), 2 corrected.
     pub phase: u8,
     pub u: f64,
@@ -410,8 +395,15 @@ impl Rybarczyk {
             offset_n: 0,
             accel: 0.0,
             ref_position_m: y0,
-            integral: 0.0,
-            last_err: None,
+            pid: Pid::new(
+                PidGains {
+                    kp: scene.pid.kp_for(scene.set_point_m),
+                    ki: scene.pid.ki,
+                    kd: scene.pid.kd,
+                },
+                Derivative::Error { filter_s: None },
+                AntiWindup::Clamp,
+            ),
             phase: 0,
             u: 0.0,
             scene,
@@ -479,21 +471,13 @@ impl Rybarczyk {
             }
         }
         let e = self.set_point_m - y_m;
-        let de = self.last_err.map_or(0.0, |l| (e - l) / dt);
-        self.last_err = Some(e);
-        let g = &self.scene.pid;
-        let kp = g.kp_for(self.scene.set_point_m);
-        let unsat = kp * e + g.ki * (self.integral + e * dt) + g.kd * de;
-        let u = unsat.clamp(-1.0, 1.0);
-        // Anti-windup: integrate only while the output is not saturated.
-        if u == unsat {
-            self.integral += e * dt;
-        }
+        let u = self.pid.update(e, dt, 0.0);
         self.model.step(u, dt);
         self.u = u;
         Ok(u)
     }
 
+    /// Appends the controller's telemetry ([`crate::control::loops::DriveSignal`] order).
     pub fn fill_row(&self, row: &mut Vec<f64>) {
         row.extend([
             self.model.x[0],

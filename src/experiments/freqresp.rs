@@ -1,6 +1,6 @@
 //! `boomlab freqresp`: the open-loop frequency response of the simulated machine, from each
 //! valve to every joint's angular acceleration — the plant an acceleration-feedback loop closes
-//! around (Fig. 4 of the HIAB paper, `seeds/002_…`), beside the single-mode model of eq. (12).
+//! around (Fig. 4 of the HIAB paper), beside the single-mode model of eq. (12).
 //!
 //! The experiment, per actuated joint j and frequency f: the scene's machine at its initial
 //! pose, every other valve closed, no controller; valve j gets a constant `bias` (so that the
@@ -18,13 +18,17 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::Complex;
 use serde::Serialize;
 
+use crate::control::joint_model::{model_response, PAPER_TABLE_I};
 use crate::error::{Error, Result};
-use crate::identify::{open_loop_recording, open_loop_scene, PAPER_TABLE_I};
-use crate::scene::{SceneSource, Signal};
+use crate::experiments::toolkit::open_loop::{open_loop_recording, open_loop_scene};
+use crate::numerics::phasor::{phasor, whole_periods};
+use crate::numerics::signal::Signal;
+use crate::scene::SceneSource;
 use crate::sim::Sim;
+use crate::telemetry::{Channel, Quantity};
 
 /// The input's start (s), the settling time after it (s), and the least fitted window (s).
 const T_ON_S: f64 = 0.1;
@@ -117,50 +121,6 @@ impl Sweep {
     }
 }
 
-/// Eq. (12) × jω: valve input → joint acceleration of the single-mode model.
-pub fn model_response(freq_hz: f64, omega_n: f64, delta_n: f64, k_qa: f64) -> Complex<f64> {
-    let w = 2.0 * std::f64::consts::PI * freq_hz;
-    let jw = Complex::new(0.0, w);
-    jw * k_qa * omega_n * omega_n
-        / Complex::new(omega_n * omega_n - w * w, 2.0 * delta_n * omega_n * w)
-}
-
-/// The fitted window's length in whole periods at `freq_hz`: the least number covering `window_s`.
-fn whole_periods(window_s: f64, freq_hz: f64) -> f64 {
-    (window_s * freq_hz).ceil().max(1.0)
-}
-
-/// The phasor of `y` at `freq_hz` over the samples with t in [t0, t0 + n/f), n the least whole
-/// number of periods covering `window_s`: least squares on sin, cos, 1 and t.
-pub fn phasor(
-    t: &[f64],
-    y: &[f64],
-    freq_hz: f64,
-    t_ref: f64,
-    t0: f64,
-    window_s: f64,
-) -> Complex<f64> {
-    let t1 = t0 + whole_periods(window_s, freq_hz) / freq_hz;
-    let sel: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= t0 && t[k] < t1).collect();
-    let w = 2.0 * std::f64::consts::PI * freq_hz;
-    let a = DMatrix::from_fn(sel.len(), 4, |r, c| {
-        let tk = t[sel[r]];
-        match c {
-            0 => (w * (tk - t_ref)).sin(),
-            1 => (w * (tk - t_ref)).cos(),
-            2 => 1.0,
-            _ => tk - t0,
-        }
-    });
-    let b = DVector::from_iterator(sel.len(), sel.iter().map(|&k| y[k]));
-    // s sin(ωτ) + c cos(ωτ) = A sin(ωτ + φ) with s = A cos φ, c = A sin φ: against the input
-    // sin(ωτ) its phasor A e^{jφ} is s + j c.
-    match a.svd(true, true).solve(&b, 1e-12) {
-        Ok(x) => Complex::new(x[0], x[1]),
-        Err(_) => Complex::new(f64::NAN, f64::NAN),
-    }
-}
-
 /// Runs the sweep for every actuated joint of the scene's machine.
 pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap<String, Sweep>> {
     let (scene, model) = open_loop_scene(source, &opts.sets)?;
@@ -245,11 +205,11 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
             ];
             let context = format!("freqresp `{joint}` at {f} Hz");
             let rec = open_loop_recording(&scene, &model, joint, signals, duration, &context)?;
-            let t = rec.column("t");
+            let t = rec.series(Channel::Time);
             if let Some((lo, hi)) = model.joints[j].limits {
                 // The cushions and stops near the ends would be part of the fitted response.
                 let margin = END_MARGIN * (hi - lo);
-                let q = rec.column(&format!("{joint}_q"));
+                let q = rec.series(Channel::Joint(j, Quantity::Q));
                 let fitted = |k: usize| t[k] >= T_ON_S + SETTLE_S;
                 if let Some(k) =
                     (0..q.len()).find(|&k| fitted(k) && (q[k] < lo + margin || q[k] > hi - margin))
@@ -263,8 +223,8 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
                 }
             }
             let mut responses = BTreeMap::new();
-            for other in &model.joints {
-                let y = rec.column(&format!("{}_qdd", other.name));
+            for (oj, other) in model.joints.iter().enumerate() {
+                let y = rec.series(Channel::Joint(oj, Quantity::Qdd));
                 let c = phasor(&t, &y, f, T_ON_S, T_ON_S + SETTLE_S, WINDOW_S) / opts.amplitude;
                 if !(c.re.is_finite() && c.im.is_finite()) {
                     return Err(Error::Numerical {
@@ -290,38 +250,4 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
         out.insert(joint.clone(), Sweep { bias, points });
     }
     Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn phasor_recovers_a_sine_on_a_drifting_line() {
-        // Rule: the least-squares phasor of A sin(ωt + φ) + a + b t is A e^{jφ}, exactly.
-        let f = 3.0;
-        let t: Vec<f64> = (0..2000).map(|k| k as f64 * 0.002).collect();
-        let y: Vec<f64> = t
-            .iter()
-            .map(|&t| {
-                0.7 * (2.0 * std::f64::consts::PI * f * (t - 0.1) + 0.4).sin() + 2.0 - 0.3 * t
-            })
-            .collect();
-        let c = phasor(&t, &y, f, 0.1, 1.0, 2.0);
-        assert!((c.norm() - 0.7).abs() < 1e-9, "{c}");
-        assert!((c.arg() - 0.4).abs() < 1e-9, "{c}");
-    }
-
-    #[test]
-    fn model_response_is_eq_12_times_j_omega() {
-        // Rule: |jω H(jω)| → ω K_qa well below ω_n and peaks at K_qa ω_n/(2δ_n) at ω_n.
-        let (wn, dn, k) = (18.0, 0.05, 1.3);
-        let low = model_response(0.01, wn, dn, k);
-        let w = 2.0 * std::f64::consts::PI * 0.01;
-        // The first correction is (ω/ω_n)² ≈ 1.2e-5 at 0.01 Hz.
-        assert!((low.norm() / (w * k) - 1.0).abs() < 5e-5);
-        assert!((low.arg() - std::f64::consts::FRAC_PI_2).abs() < 1e-3);
-        let peak = model_response(wn / (2.0 * std::f64::consts::PI), wn, dn, k);
-        assert!((peak.norm() - k * wn / (2.0 * dn)).abs() < 1e-9);
-    }
 }

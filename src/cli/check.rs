@@ -1,0 +1,65 @@
+//! `boomlab check`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use boomlab::model::urdf;
+use boomlab::scene::{self, SceneSource};
+use boomlab::sim::Sim;
+use boomlab::Error;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A scene (.toml) or a URDF (.urdf).
+    pub file: PathBuf,
+    /// Overrides, as for `run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+pub fn run(a: Args) -> Result<ExitCode, Error> {
+    let file = &a.file;
+    let is_urdf = file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    if is_urdf {
+        if let Some(k) = a.sets.first() {
+            return Err(Error::Input(format!(
+                "{}: --set {k}: overrides apply to scenes, not to a URDF",
+                file.display()
+            )));
+        }
+        let m = urdf::load_file(file)?;
+        println!(
+            "{}: ok: robot `{}`, {} bodies, {} movable joints ({}), {} frames",
+            file.display(),
+            m.name,
+            m.bodies.len(),
+            m.joints.len(),
+            m.joints
+                .iter()
+                .map(|j| j.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            m.frames.len()
+        );
+    } else {
+        let src = SceneSource::from_file(file)?;
+        let (scene, model) = scene::load(&src, &a.sets)?;
+        let sim = Sim::new(&scene, model)?;
+        println!(
+            "{}: ok: scene `{}`, {} s at {} Hz control / {} Hz physics, actuators: {}",
+            file.display(),
+            scene.name,
+            scene.duration_s,
+            scene.rates.control_hz,
+            scene.rates.physics_hz,
+            sim.actuators()
+                .iter()
+                .map(|a| a.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

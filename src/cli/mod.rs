@@ -1,0 +1,68 @@
+//! The commands: each module parses one command's arguments, calls the library and prints.
+
+pub mod allan;
+pub mod bench;
+pub mod calibrate;
+pub mod check;
+pub mod compare;
+pub mod freqresp;
+pub mod identify;
+pub mod run;
+pub mod sysid;
+pub mod tune;
+pub mod tune_zn;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use boomlab::scene::SceneSource;
+use boomlab::Error;
+
+/// The scene file given, or the built-in scene `builtin` (a command's default base scene).
+pub fn source_or(scene: &Option<PathBuf>, builtin: &str) -> Result<SceneSource, Error> {
+    match scene {
+        Some(p) => SceneSource::from_file(p),
+        None => Ok(SceneSource::builtin(builtin).expect("built in")),
+    }
+}
+
+/// The scene file given, or the embedded default scene.
+pub fn source(scene: &Option<PathBuf>) -> Result<SceneSource, Error> {
+    match scene {
+        Some(p) => SceneSource::from_file(p),
+        None => Ok(SceneSource::embedded_default()),
+    }
+}
+
+/// Pretty JSON on stdout.
+pub fn print_json(v: &impl serde::Serialize) {
+    println!("{}", serde_json::to_string_pretty(v).expect("json"));
+}
+
+/// Help and version go out as clap writes them; a usage error becomes one line (clap's message
+/// and its tip, without the usage block) and exit code 2.
+pub fn clap_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    let first = lines
+        .next()
+        .unwrap_or("error: bad command line")
+        .to_string();
+    let tips: Vec<&str> = lines.filter(|l| l.starts_with("tip:")).collect();
+    let line = if tips.is_empty() {
+        first
+    } else {
+        format!("{first} ({})", tips.join("; "))
+    };
+    eprintln!("{line} (see boomlab --help)");
+    ExitCode::from(2)
+}

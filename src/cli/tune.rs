@@ -1,0 +1,68 @@
+//! `boomlab tune`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use boomlab::experiments::tune::{check_preset_path, paper_gains_text, tune, write_preset};
+use boomlab::Error;
+
+use super::{print_json, source_or};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Base scene (machine, hydraulics, sensors) [default: scenes/hiab_path_p_encoder.toml].
+    pub scene: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Overrides of the base scene, as for `run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Write the result as the `tuned` preset (scenes/presets/tuned_gains.toml; rebuild to embed it).
+    #[arg(long)]
+    pub write: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> Result<ExitCode, Error> {
+    let src = source_or(&a.scene, "hiab_path_p_encoder.toml")?;
+    // The folder is checked before the tuning's minutes, the file written after the table.
+    if let Some(path) = &a.write {
+        check_preset_path(path)?;
+    }
+    let t = tune(&src, &a.sets)?;
+    if a.json {
+        print_json(&t);
+    } else {
+        println!(
+            "{:<8} {:<6} {:>9} {:>9} {:>9} {:>9} {:>9} {:>11} {:>10}   paper (Table II, Sect. III.A)",
+            "feedback", "joint", "P Kp lim", "P Kp", "SFC Kp", "SFC Ka", "Ka ceil", "SFC Kp lim", "path scale"
+        );
+        for (fb, per) in &t {
+            for (j, g) in per {
+                println!(
+                    "{:<8} {:<6} {:>9.3} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>11.3} {:>10.3}   {}",
+                    fb,
+                    j,
+                    g.p_kp_limit,
+                    g.p_kp,
+                    g.sfc_kp,
+                    g.sfc_ka,
+                    g.sfc_ka_ceiling,
+                    g.sfc_kp_limit,
+                    g.sfc_path_scale,
+                    paper_gains_text(j, fb)
+                );
+            }
+        }
+    }
+    // The table is out before the file is written, so a failed write loses nothing.
+    if let Some(path) = &a.write {
+        write_preset(path, &t)?;
+        if a.json {
+            eprintln!("wrote {}", path.display());
+        } else {
+            println!("wrote {}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,97 @@
+//! Gain presets: the paper's gains (Sect. III.A, Table II) and the `tuned` preset that
+//! `boomlab tune` writes (`scenes/presets/tuned_gains.toml`), with its schema.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// Gains found for one joint and one feedback source.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TunedJoint {
+    /// P control: the tuned Kp, and the stability limit found.
+    pub p_kp: f64,
+    pub p_kp_limit: f64,
+    /// State feedback: Kp, Ka (Kv = 0), and the Ka ceiling found.
+    pub sfc_kp: f64,
+    pub sfc_ka: f64,
+    pub sfc_ka_ceiling: f64,
+    /// The SFC Kp stability limit found in the step tests with the half-ceiling Ka.
+    #[serde(default)]
+    pub sfc_kp_limit: f64,
+    /// The factor the whole-path check scaled the SFC Kp by (1 = unchanged).
+    #[serde(default = "one")]
+    pub sfc_path_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The preset `tuned`: by feedback source (`encoder`, `mems`), then joint.
+pub type TunedGains = BTreeMap<String, BTreeMap<String, TunedJoint>>;
+
+/// Gain presets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GainPreset {
+    /// The gains in `kp`, `kv`, `ka`, `ki`, `kd`.
+    #[default]
+    Custom,
+    /// The paper's: P Kp 5.75 (Sect. III.A); SFC Table II with the Ka of the feedback source.
+    Paper,
+    /// `boomlab tune`'s result for the feedback source (`scenes/presets/tuned_gains.toml`).
+    Tuned,
+}
+
+impl GainPreset {
+    /// The preset's name in a scene (`custom`, `paper`, `tuned`).
+    pub fn name(self) -> &'static str {
+        match self {
+            GainPreset::Custom => "custom",
+            GainPreset::Paper => "paper",
+            GainPreset::Tuned => "tuned",
+        }
+    }
+}
+
+/// The shipped `tuned` preset (written by `boomlab tune --write`).
+pub const TUNED_GAINS_TEXT: &str = include_str!("../../scenes/presets/tuned_gains.toml");
+
+/// The `tuned` preset as (source → joint → gains).
+pub fn tuned_gains() -> Result<TunedGains, String> {
+    toml::from_str(TUNED_GAINS_TEXT)
+        .map_err(|e| format!("scenes/presets/tuned_gains.toml: {}", e.message()))
+}
+
+/// Gains of one joint.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Gains {
+    pub kp: f64,
+    pub kv: f64,
+    pub ka: f64,
+    pub ki: f64,
+    pub kd: f64,
+}
+
+/// The paper's gains for joint `j` (0 = lift): P control Kp 5.75 on both joints (Sect. III.A);
+/// state feedback Table II: joint 1 Kp 15, Ka 0.025 (encoder) / 0.05 (MEMS), joint 2 Kp 10,
+/// Ka 0.011 / 0.02; Kv 0.
+pub fn paper_gains(sfc: bool, j: usize, mems: bool) -> Gains {
+    if !sfc {
+        return Gains {
+            kp: 5.75,
+            ..Default::default()
+        };
+    }
+    let (kp, ka) = match (j, mems) {
+        (0, false) => (15.0, 0.025),
+        (0, true) => (15.0, 0.05),
+        (_, false) => (10.0, 0.011),
+        (_, true) => (10.0, 0.02),
+    };
+    Gains {
+        kp,
+        ka,
+        ..Default::default()
+    }
+}

@@ -1,0 +1,283 @@
+//! `boomlab compare`: the paper's experiment (Sect. III.B): the default path under P and state
+//! feedback, each with encoder and MEMS feedback, on the same seed.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::control::joint::ControllerKind;
+use crate::control::joint_model::JointFigures;
+use crate::control::margin::{ka_gain_margin, AccelChain, LoopParts};
+use crate::control::presets::{tuned_gains, GainPreset};
+use crate::error::{Error, Result};
+use crate::estimation::EstimatorKind;
+use crate::experiments::toolkit::outputs::{summarize, write_outputs};
+use crate::experiments::toolkit::path::{gain_map, path_run, PathConfig, PathRun};
+use crate::experiments::toolkit::table_i;
+use crate::numerics::chatter::chatter;
+use crate::scene::{self, SceneSource};
+use crate::sim::Sim;
+use crate::telemetry::{Channel, CylinderSignal, Summary};
+
+#[derive(Clone, Debug, Serialize)]
+pub struct CompareRow {
+    pub controller: String,
+    pub feedback: String,
+    pub kp: Vec<f64>,
+    pub ka: Vec<f64>,
+    pub stable: bool,
+    pub e_c_max_m: f64,
+    pub e_c_rms_m: f64,
+    /// RMS of the valve-command rate over both joints (1/s).
+    pub u_rate_rms: f64,
+    /// The larger of the joints' valve-command [`chatter`] (the stability test's measure).
+    pub u_chatter: f64,
+    /// Fraction of ticks with a saturated command.
+    #[serde(skip)]
+    pub saturated_fraction: f64,
+    /// Closed-loop damping eq. (14) predicts from the identified Table I, per joint.
+    #[serde(skip)]
+    pub predicted_damping: Vec<f64>,
+    /// The Ka the acceleration loop of this feedback source takes on the linear model (Kp = 0,
+    /// one joint, the identified Table I; [`crate::control::margin`]), per joint.
+    pub ka_margin_linear: Vec<Option<f64>>,
+}
+
+/// [`crate::control::margin::ka_gain_margin`] per joint for the feedback of a finished run.
+fn ka_margins(sim: &Sim, feedback: EstimatorKind, table_i: &[JointFigures]) -> Vec<Option<f64>> {
+    let errors = sim.scene().sensors.errors();
+    let chain = if feedback == EstimatorKind::Encoder {
+        AccelChain::Encoder
+    } else {
+        AccelChain::Mems {
+            bandwidth_hz: errors.accel.bandwidth_hz,
+            latency_s: sim.chip_latency_s(),
+        }
+    };
+    sim.actuators()
+        .iter()
+        .zip(table_i)
+        .map(|(a, fig)| {
+            let parts = LoopParts {
+                valve_bandwidth_hz: a.act.cyl.valve.bandwidth_hz,
+                valve_damping: a.act.cyl.valve.damping,
+                control_hz: sim.scene().rates.control_hz,
+                gma_gamma: sim.scene().estimation.gma_gamma,
+            };
+            ka_gain_margin(fig, &parts, chain)
+        })
+        .collect()
+}
+
+/// The Kp multiples of the P limits and the Ka values of [`envelope`].
+pub const ENVELOPE_KP_FACTORS: [f64; 6] = [1.0, 1.3, 1.6, 2.0, 2.5, 3.0];
+pub const ENVELOPE_KA: [f64; 8] = [0.0, 0.003, 0.006, 0.009, 0.012, 0.016, 0.02, 0.025];
+
+/// One run of the envelope grid.
+#[derive(Clone, Debug, Serialize)]
+pub struct EnvelopeCell {
+    pub feedback: String,
+    /// Kp on each joint as a multiple of its P stability limit (the `tuned` preset's).
+    pub kp_factor: f64,
+    /// Ka on both joints.
+    pub ka: f64,
+    pub stable: bool,
+    pub e_c_max_m: f64,
+}
+
+/// What state feedback can give on the default path independent of a tuning rule's margins:
+/// for each feedback source, SFC with Kp at [`ENVELOPE_KP_FACTORS`] times the P limits that
+/// `tune` found and each Ka of [`ENVELOPE_KA`] on both joints, whether the run is stable (see
+/// [`path_run`]) and its max e_c.
+pub fn envelope(source: &SceneSource) -> Result<Vec<EnvelopeCell>> {
+    let tuned = tuned_gains().map_err(Error::Input)?;
+    let (base, model) = scene::load(source, &[])?;
+    let mut cells = Vec::new();
+    for (feedback, joints) in &tuned {
+        let fb = feedback_kind(feedback)?;
+        for f in ENVELOPE_KP_FACTORS {
+            let kp = gain_map(joints.iter().map(|(j, g)| (j, f * g.p_kp_limit)));
+            for ka in ENVELOPE_KA {
+                let ka_t = gain_map(joints.keys().map(|j| (j, ka)));
+                let cfg = PathConfig::custom(ControllerKind::Sfc, fb, kp.clone(), ka_t);
+                let run = path_run(&cfg.apply(&base, &model)?, &model)?;
+                let (e_max, _) = Summary::e_c_from(&run.rec);
+                cells.push(EnvelopeCell {
+                    feedback: feedback.clone(),
+                    kp_factor: f,
+                    ka,
+                    stable: run.stable,
+                    e_c_max_m: e_max.unwrap_or(f64::NAN),
+                });
+            }
+        }
+    }
+    Ok(cells)
+}
+
+/// The estimator of a feedback source's name in the presets (`encoder`, `mems`).
+fn feedback_kind(name: &str) -> Result<EstimatorKind> {
+    match name {
+        "encoder" => Ok(EstimatorKind::Encoder),
+        "mems" => Ok(EstimatorKind::Mems),
+        other => Err(Error::Input(format!(
+            "the tuned preset has an unknown feedback source `{other}` (encoder or mems)"
+        ))),
+    }
+}
+
+/// Whether the user's `--set`s give control gains of their own: then only those replace the
+/// preset's (the base scene's own Kp are dropped, as `--set control.kp={}` before them would).
+fn keeps_kp(base_sets: &[String], joint: &str) -> bool {
+    base_sets.iter().any(|s| {
+        let key = s.split_once('=').map_or(s.as_str(), |k| k.0).trim();
+        key == "control" || key == "control.kp" || key == format!("control.kp.{joint}")
+    })
+}
+
+/// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`).
+///
+/// With `out`, each run's `telemetry.csv`, `sensors.csv` and `summary.json` are written to
+/// `out/<controller>_<feedback>/`. `base_sets` apply to the scene before each configuration's
+/// own (controller, gains, feedback).
+pub fn compare(
+    source: &SceneSource,
+    gains: GainPreset,
+    table_i: &[JointFigures],
+    out: Option<&Path>,
+    base_sets: &[String],
+) -> Result<Vec<CompareRow>> {
+    let (base, model) = scene::load(source, base_sets)?;
+    // The base scene's own P gains would replace the preset's: only the Kp that the caller's
+    // sets give are kept.
+    let kp: BTreeMap<String, f64> = base
+        .control
+        .as_ref()
+        .map(|c| c.kp.clone())
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|(j, _)| keeps_kp(base_sets, j))
+        .collect();
+    let ka = base
+        .control
+        .as_ref()
+        .map(|c| c.ka.clone())
+        .unwrap_or_default();
+    let mut rows = Vec::new();
+    for controller in [ControllerKind::P, ControllerKind::Sfc] {
+        for feedback in [EstimatorKind::Encoder, EstimatorKind::Mems] {
+            let cname = if controller == ControllerKind::P {
+                "p"
+            } else {
+                "sfc"
+            };
+            let fname = feedback.name();
+            let cfg = PathConfig {
+                controller,
+                gains,
+                feedback,
+                kp: kp.clone(),
+                ka: ka.clone(),
+                name: Some(format!("compare_{cname}_{fname}")),
+            };
+            let run = path_run(&cfg.apply(&base, &model)?, &model)?;
+            if let Some(dir) = out {
+                let summary = summarize(&run.sim, &run.rec, &run.result, run.wall_s);
+                let dir = dir.join(format!("{cname}_{fname}"));
+                write_outputs(&dir, &run.rec, &summary)?;
+            }
+            let PathRun {
+                rec,
+                sim,
+                stable,
+                saturated_fraction,
+                ..
+            } = run;
+            let g = sim.joint_gains().unwrap_or_default();
+            let (e_max, e_rms) = Summary::e_c_from(&rec);
+            let rate = sim.scene().rates.control_hz;
+            let dt = 1.0 / rate;
+            let (mut sum, mut n, mut u_chatter) = (0.0, 0usize, 0.0f64);
+            for a in sim.actuators() {
+                let u = rec.series(Channel::Cylinder(a.joint, CylinderSignal::Command));
+                u_chatter = u_chatter.max(chatter(&u, rate));
+                for w in u.windows(2) {
+                    sum += ((w[1] - w[0]) / dt).powi(2);
+                    n += 1;
+                }
+            }
+            let predicted_damping = g
+                .iter()
+                .zip(table_i)
+                .map(|(g, t)| {
+                    (2.0 * t.delta_n + g.ka * t.k_qa_rad_s * t.omega_n_rad_s)
+                        / (2.0 * (1.0 + g.kv * t.k_qa_rad_s).sqrt())
+                })
+                .collect();
+            rows.push(CompareRow {
+                controller: cname.into(),
+                feedback: fname.into(),
+                kp: g.iter().map(|g| g.kp).collect(),
+                ka: g.iter().map(|g| g.ka).collect(),
+                stable,
+                e_c_max_m: e_max.unwrap_or(f64::NAN),
+                e_c_rms_m: e_rms.unwrap_or(f64::NAN),
+                u_rate_rms: (sum / n.max(1) as f64).sqrt(),
+                u_chatter,
+                saturated_fraction,
+                predicted_damping,
+                ka_margin_linear: ka_margins(&sim, feedback, table_i),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// `boomlab compare`: Table I identified on the built-in valve-step scene (for the damping
+/// column and the Ka margins), then the four runs; with `out`, also `out/compare.json`.
+pub fn compare_experiment(
+    gains: GainPreset,
+    out: Option<&Path>,
+    base_sets: &[String],
+) -> Result<CompareReport> {
+    let ids = table_i::identify(
+        &SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
+        &Default::default(),
+    )?;
+    let table_i: Vec<JointFigures> = ["lift", "tilt"]
+        .iter()
+        .filter_map(|j| ids.get(*j).map(|i| i.figures.clone()))
+        .collect();
+    let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
+    let rows = compare(&src, gains, &table_i, out, base_sets)?;
+    let report = CompareReport {
+        gains: gains.name().into(),
+        rows,
+        table_i,
+    };
+    if let Some(dir) = out {
+        let path = dir.join("compare.json");
+        let table = serde_json::json!({ "gains": report.gains, "rows": report.rows });
+        std::fs::write(&path, format!("{table:#}\n")).map_err(|e| Error::io(&path, e))?;
+    }
+    Ok(report)
+}
+
+/// What `compare` measured, with the Table I its damping column used.
+#[derive(Clone, Debug)]
+pub struct CompareReport {
+    pub gains: String,
+    pub rows: Vec<CompareRow>,
+    pub table_i: Vec<JointFigures>,
+}
+
+impl CompareReport {
+    /// Max e_c of one configuration (NaN if it did not run).
+    pub fn e_c_max(&self, controller: &str, feedback: &str) -> f64 {
+        self.rows
+            .iter()
+            .find(|r| r.controller == controller && r.feedback == feedback)
+            .map_or(f64::NAN, |r| r.e_c_max_m)
+    }
+}

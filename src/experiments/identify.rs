@@ -1,0 +1,47 @@
+//! `boomlab identify`: Table I (ω_n, δ_n, K_qa per joint) on the simulated machine, beside the
+//! paper's (the procedure is [`crate::experiments::toolkit::table_i`]).
+
+use std::collections::BTreeMap;
+
+use crate::control::joint_model::{JointFigures, PAPER_TABLE_I};
+use crate::error::Result;
+use crate::experiments::toolkit::table_i::{self, JointIdentification};
+use crate::scene::SceneSource;
+
+pub use crate::experiments::toolkit::table_i::IdentifyOptions;
+
+/// One joint's row of the table: what was identified, and the paper's figures if it has the
+/// joint.
+#[derive(Clone, Debug)]
+pub struct IdentifyRow {
+    pub joint: String,
+    pub id: JointIdentification,
+    pub paper: Option<JointFigures>,
+}
+
+/// Identifies every actuated joint of the scene's machine, beside the paper's Table I.
+pub fn identify(source: &SceneSource, opts: &IdentifyOptions) -> Result<Vec<IdentifyRow>> {
+    let ids = table_i::identify(source, opts)?;
+    Ok(ids
+        .into_iter()
+        .map(|(joint, id)| IdentifyRow {
+            paper: PAPER_TABLE_I
+                .iter()
+                .find(|p| p.0 == joint)
+                .map(|p| JointFigures {
+                    omega_n_rad_s: p.1,
+                    delta_n: p.2,
+                    k_qa_rad_s: p.3,
+                }),
+            joint,
+            id,
+        })
+        .collect())
+}
+
+/// `identify --json`: the figures per joint.
+pub fn figures_json(rows: &[IdentifyRow]) -> BTreeMap<String, JointFigures> {
+    rows.iter()
+        .map(|r| (r.joint.clone(), r.id.figures.clone()))
+        .collect()
+}

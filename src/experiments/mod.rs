@@ -1,0 +1,15 @@
+//! The papers' procedures on the simulated machine. Each module is one command's library side
+//! (the CLI parses, calls it and prints); they share code only through [`toolkit`], never by
+//! importing each other.
+
+pub mod allan;
+pub mod bench;
+pub mod calibrate;
+pub mod compare;
+pub mod freqresp;
+pub mod identify;
+pub mod run;
+pub mod sysid;
+pub mod toolkit;
+pub mod tune;
+pub mod tune_zn;

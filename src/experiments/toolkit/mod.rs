@@ -1,0 +1,8 @@
+//! What several experiments share: open-loop runs, Table I, closed-loop path runs, draw-wire
+//! records, and a run's summary and files.
+
+pub mod open_loop;
+pub mod outputs;
+pub mod path;
+pub mod table_i;
+pub mod wire;

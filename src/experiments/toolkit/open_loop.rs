@@ -1,0 +1,46 @@
+//! Open-loop runs of a scene's machine: its controller, path, stand loops and inputs removed,
+//! one valve driven (`identify`, `freqresp`, `compare`'s Table I).
+
+use crate::error::{Error, Result};
+use crate::model::MachineModel;
+use crate::numerics::signal::Signal;
+use crate::scene::{self, Scene, SceneSource};
+use crate::sim::Sim;
+use crate::telemetry::Recording;
+
+/// The scene with its controller, path, stand loops and inputs removed: the machine, its
+/// hydraulics, sensors and initial pose stay.
+pub fn open_loop_scene(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineModel)> {
+    let (mut scene, model) = scene::load(source, sets)?;
+    scene.control = None;
+    scene.path = None;
+    scene.drive = None;
+    scene.wire = None;
+    scene.inputs.clear();
+    Ok((scene, model))
+}
+
+/// One open-loop run of an [`open_loop_scene`]'s machine for `duration_s`: `joint`'s valve gets
+/// `signals`, every other valve stays closed. Errors are prefixed with `context`.
+pub fn open_loop_recording(
+    scene: &Scene,
+    model: &MachineModel,
+    joint: &str,
+    signals: Vec<Signal>,
+    duration_s: f64,
+    context: &str,
+) -> Result<Recording> {
+    let mut scene = scene.clone();
+    scene.duration_s = duration_s;
+    scene.inputs.insert(joint.to_string(), signals);
+    let mut sim = Sim::new(&scene, model.clone())?;
+    let mut rec = Recording::default();
+    sim.run(&mut rec).map_err(|e| match e {
+        Error::Numerical { t_s, msg } => Error::Numerical {
+            t_s,
+            msg: format!("{context}: {msg}"),
+        },
+        other => Error::Input(format!("{context}: {other}")),
+    })?;
+    Ok(rec)
+}

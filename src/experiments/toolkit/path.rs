@@ -1,0 +1,122 @@
+//! Closed-loop runs on the default path with typed gain and feedback choices (shared by
+//! `compare` and `tune`).
+
+use std::collections::BTreeMap;
+
+use crate::control::joint::{ControlScene, ControllerKind};
+use crate::control::presets::GainPreset;
+use crate::error::Result;
+use crate::estimation::EstimatorKind;
+use crate::model::MachineModel;
+use crate::numerics::chatter::chatter;
+use crate::scene::Scene;
+use crate::sim::Sim;
+use crate::telemetry::{Channel, CylinderSignal, Quantity, Recording};
+
+/// Valve-command chatter above which a loop counts as oscillating (a fraction of full command).
+///
+/// A P loop tracking the default path has 3e-4; the sensor noise that passes into a state-feedback
+/// command (Ka times the acceleration noise after the GMA filter and dead zone, Kp times the
+/// angle noise) stays below 1e-3; the 9–12 Hz oscillations that state feedback with too much Ka
+/// starts while the boom moves give 0.03 to 0.7.
+pub const CHATTER_LIMIT: f64 = 0.01;
+
+/// One path run: the recording, the finished simulation and how it ended, and whether the loop
+/// stayed stable.
+pub struct PathRun {
+    pub rec: Recording,
+    pub sim: Sim,
+    /// How `Sim::run` ended.
+    pub result: Result<()>,
+    pub wall_s: f64,
+    /// Ran to the end without a blow-up, every valve command's [`chatter`] below
+    /// [`CHATTER_LIMIT`], at rest within 0.02 rad/s in its last second, saturated less than 1 %
+    /// of the time.
+    pub stable: bool,
+    /// Fraction of ticks with a saturated command.
+    pub saturated_fraction: f64,
+}
+
+/// A closed-loop configuration of a path scene: the controller, its gain preset, the one
+/// estimator run and fed back, and the per-joint Kp and Ka tables (with a preset, the gains
+/// they list replace the preset's).
+#[derive(Clone, Debug)]
+pub struct PathConfig {
+    pub controller: ControllerKind,
+    pub gains: GainPreset,
+    pub feedback: EstimatorKind,
+    pub kp: BTreeMap<String, f64>,
+    pub ka: BTreeMap<String, f64>,
+    /// The run's name (its summary's `scene`), if it is to change.
+    pub name: Option<String>,
+}
+
+impl PathConfig {
+    /// `custom` gains Kp and Ka per joint.
+    pub fn custom(
+        controller: ControllerKind,
+        feedback: EstimatorKind,
+        kp: BTreeMap<String, f64>,
+        ka: BTreeMap<String, f64>,
+    ) -> Self {
+        PathConfig {
+            controller,
+            gains: GainPreset::Custom,
+            feedback,
+            kp,
+            ka,
+            name: None,
+        }
+    }
+
+    /// The typed patch of a loaded scene: its control table (created if missing) gets the
+    /// controller, the preset and the gains, the estimation runs and feeds back `feedback`
+    /// alone; the result is checked against the machine.
+    pub fn apply(&self, base: &Scene, model: &MachineModel) -> Result<Scene> {
+        base.patched(model, |s| {
+            if let Some(name) = &self.name {
+                s.name = name.clone();
+            }
+            let c = s.control.get_or_insert_with(ControlScene::default);
+            c.kind = self.controller;
+            c.gains = self.gains;
+            c.kp = self.kp.clone();
+            c.ka = self.ka.clone();
+            s.estimation.feedback = self.feedback;
+            s.estimation.estimators = Some(vec![self.feedback]);
+        })
+    }
+}
+
+/// A gain per joint, by name.
+pub fn gain_map<'a>(gains: impl IntoIterator<Item = (&'a String, f64)>) -> BTreeMap<String, f64> {
+    gains.into_iter().map(|(j, g)| (j.clone(), g)).collect()
+}
+
+/// Runs a path scene (see [`PathRun`]).
+pub fn path_run(sc: &Scene, model: &MachineModel) -> Result<PathRun> {
+    let mut sim = Sim::new(sc, model.clone())?;
+    let mut rec = Recording::default();
+    let start = std::time::Instant::now();
+    let result = sim.run(&mut rec);
+    let wall_s = start.elapsed().as_secs_f64();
+    let (mut sat, mut settled, mut quiet) = (0usize, true, true);
+    let tail = sc.rates.control_hz as usize;
+    for a in sim.actuators() {
+        let u = rec.series(Channel::Cylinder(a.joint, CylinderSignal::Command));
+        sat += u.iter().filter(|v| v.abs() >= 0.999).count();
+        quiet &= chatter(&u, sc.rates.control_hz) < CHATTER_LIMIT;
+        let qd = rec.series(Channel::Joint(a.joint, Quantity::Qd));
+        settled &= qd.len() > tail && qd[qd.len() - tail..].iter().all(|v| v.abs() < 0.02);
+    }
+    let frac = sat as f64 / (rec.rows.len().max(1) * sim.actuators().len().max(1)) as f64;
+    let stable = result.is_ok() && quiet && settled && frac < 0.01;
+    Ok(PathRun {
+        rec,
+        sim,
+        result,
+        wall_s,
+        stable,
+        saturated_fraction: frac,
+    })
+}

@@ -1,0 +1,368 @@
+//! `boomlab tune`: the paper's tuning procedure (Sect. III.A) on the simulated machine, per joint
+//! and per feedback source.
+//!
+//! The experiment: the boom at the centre or a corner of the default path, the joint under test
+//! closed-loop on the chosen feedback, the other joint's valve closed. After the sensors'
+//! standstill calibration the reference moves the joint by 0.25 rad (toward the middle of its
+//! range) in a rest-to-rest quintic of 2 s, peak 0.23 rad/s like the path's joint speeds; 0.5 s
+//! later it steps by 0.05 rad and is held. **Oscillation has begun** when, at any of the five
+//! poses,
+//! - the true joint error still swings (peak to peak) 2.5–3.5 s after the step by more than
+//!   2 mrad and by more than half of its swing 0.5–1.5 s after it (a sustained or growing
+//!   oscillation: the step excites the hydraulic mode, which P control destabilises), or
+//! - the valve command chatters ([`crate::numerics::chatter::chatter`] above
+//!   [`CHATTER_LIMIT`]) during the move or from 0.5 s after the step on (the
+//!   9–12 Hz oscillation that too much acceleration feedback starts). The move is needed: a held
+//!   joint sits in its cylinder's static friction, whose steep slope damps the loop, so a hold
+//!   alone passes gains that oscillate as soon as the boom moves.
+//!
+//! The procedure: raise Kp until oscillation begins (bisection): that limit is P control's
+//! largest stable gain. Then, at 80 % of it, raise Ka until oscillation begins again — the
+//! ceiling set by the noise and lag of the source's acceleration estimate — first for each
+//! joint alone, then on the whole default path with both joints closed-loop (their acceleration
+//! loops couple through the boom's inertia, which lowers the ceiling), and keep half of it; with
+//! that Ka raise Kp to its new stability limit. Kv = 0 throughout. The preset `tuned` keeps 80 %
+//! of each Kp limit; last, each controller is run on the whole path and its Kp scaled down by
+//! 0.85 until that run is stable in the sense of [`path_run`].
+
+use std::collections::BTreeMap;
+
+use crate::control::joint::{ControlScene, ControllerKind};
+use crate::control::kinematics::Boom2;
+use crate::control::path::quintic;
+use crate::control::presets::{GainPreset, Gains, TunedGains, TunedJoint};
+use crate::error::{Error, Result};
+use crate::estimation::EstimatorKind;
+use crate::experiments::toolkit::path::{gain_map, path_run, PathConfig, CHATTER_LIMIT};
+use crate::model::MachineModel;
+use crate::numerics::chatter::chatter;
+use crate::scene::{self, Scene, SceneSource};
+use crate::sim::Sim;
+use crate::telemetry::NullSink;
+
+/// The tuning experiment's move (rad) and its duration (s), and the step after it (rad).
+const MOVE_RAD: f64 = 0.25;
+const MOVE_S: f64 = 2.0;
+const STEP_RAD: f64 = 0.05;
+
+/// The poses the step experiment is run at: the default path's centre and corners (the loop's
+/// stability depends on the pose through the inertia, the moment arms and the oil volumes).
+pub const POSES_M: [[f64; 2]; 5] = [[2.2, 0.8], [1.8, 0.4], [2.6, 0.4], [2.6, 1.2], [1.8, 1.2]];
+
+/// The step experiment on one joint with one feedback source, the tip at one pose, built once:
+/// each gain pair is a [`Sim::reset`] and [`Sim::set_gains`], nothing is re-read.
+pub struct StepRig {
+    sim: Sim,
+    joint: usize,
+    /// +1 or −1: the move and the step go towards the middle of the joint's range.
+    dir: f64,
+}
+
+impl StepRig {
+    /// The rig at `pose` (m): no path, no inputs, the boom at the pose's inverse kinematics,
+    /// state feedback on `joint` alone (the other valve closed), `feedback` the only estimator.
+    pub fn new(
+        base: &Scene,
+        model: &MachineModel,
+        joint: &str,
+        feedback: EstimatorKind,
+        pose: [f64; 2],
+    ) -> Result<StepRig> {
+        let j = model
+            .joint_index(joint)
+            .ok_or_else(|| Error::Input(format!("tune: no joint `{joint}`")))?;
+        let centre = Boom2::from_model(model, &base.output.tip_frame)
+            .map_err(Error::Input)?
+            .inverse(pose)
+            .ok_or_else(|| Error::Input(format!("tune: pose {pose:?} is out of reach")))?;
+        let sc = base.patched(model, |sc| {
+            // At the pose, no path: the reference is held and stepped by hand.
+            sc.path = None;
+            sc.inputs.clear();
+            sc.duration_s = sc.estimation.bias_calibration_s + 0.1 + MOVE_S + 0.5 + 3.5;
+            for (k, jt) in model.joints.iter().enumerate() {
+                sc.initial.positions.insert(jt.name.clone(), centre[k]);
+            }
+            sc.control = Some(ControlScene {
+                kind: ControllerKind::Sfc,
+                gains: GainPreset::Custom,
+                ..Default::default()
+            });
+            sc.estimation.estimators = Some(vec![feedback]);
+            sc.estimation.feedback = feedback;
+        })?;
+        // Toward the middle of the joint's range, so the move stays clear of the end stops.
+        let dir = match model.joints[j].limits {
+            Some((lo, hi)) if centre[j] > 0.5 * (lo + hi) => -1.0,
+            _ => 1.0,
+        };
+        Ok(StepRig {
+            sim: Sim::new(&sc, model.clone())?,
+            joint: j,
+            dir,
+        })
+    }
+
+    /// Whether the step experiment oscillates with gains (kp, ka) on the joint.
+    pub fn oscillates(&mut self, kp: f64, ka: f64) -> Result<bool> {
+        let j = self.joint;
+        self.sim.reset()?;
+        self.sim.set_gains(
+            j,
+            Gains {
+                kp,
+                ka,
+                ..Default::default()
+            },
+        )?;
+        let sim = &mut self.sim;
+        let rate = sim.scene().rates.control_hz;
+        let dt = 1.0 / rate;
+        let t_move = sim.scene().estimation.bias_calibration_s + 0.1;
+        let t_step = t_move + MOVE_S + 0.5;
+        let zeros = vec![0.0; sim.actuators().len()];
+        let mut sink = NullSink;
+        let (mut w1, mut w2) = (
+            (f64::INFINITY, f64::NEG_INFINITY),
+            (f64::INFINITY, f64::NEG_INFINITY),
+        );
+        let (mut u_move, mut u_hold) = (Vec::new(), Vec::new());
+        let ticks = ((t_step + 3.5) / dt).round() as usize;
+        let q0 = sim.q_ref()[j];
+        let act = sim.actuators().iter().position(|a| a.joint == j);
+        for k in 0..ticks {
+            let t = k as f64 * dt;
+            let tau = ((t - t_move) / MOVE_S).clamp(0.0, 1.0);
+            let step = if t >= t_step { STEP_RAD } else { 0.0 };
+            sim.set_reference(j, q0 + self.dir * (MOVE_RAD * quintic(tau).0 + step));
+            if sim.tick(&zeros, &mut sink).is_err() {
+                return Ok(true); // blew up: certainly not stable
+            }
+            let e = sim.q_ref()[j] - sim.q()[j];
+            let ts = t - t_step;
+            let widen = |w: &mut (f64, f64), v: f64| {
+                w.0 = w.0.min(v);
+                w.1 = w.1.max(v);
+            };
+            if (0.5..1.5).contains(&ts) {
+                widen(&mut w1, e);
+            }
+            if (2.5..3.5).contains(&ts) {
+                widen(&mut w2, e);
+            }
+            if let Some(a) = act {
+                if (t_move..t_step).contains(&t) {
+                    u_move.push(sim.valve_command(a));
+                } else if ts >= 0.5 {
+                    u_hold.push(sim.valve_command(a));
+                }
+            }
+        }
+        let (p1, p2) = (w1.1 - w1.0, w2.1 - w2.0);
+        let chatter = chatter(&u_move, rate).max(chatter(&u_hold, rate));
+        Ok((p2 > 2e-3 && p2 > 0.5 * p1)
+            || chatter > CHATTER_LIMIT
+            || !p2.is_finite()
+            || !chatter.is_finite())
+    }
+}
+
+/// The step rigs of one joint and feedback source at every pose of [`POSES_M`].
+pub struct StepRigs(Vec<StepRig>);
+
+impl StepRigs {
+    pub fn new(
+        base: &Scene,
+        model: &MachineModel,
+        joint: &str,
+        feedback: EstimatorKind,
+    ) -> Result<StepRigs> {
+        POSES_M
+            .iter()
+            .map(|&pose| StepRig::new(base, model, joint, feedback, pose))
+            .collect::<Result<Vec<_>>>()
+            .map(StepRigs)
+    }
+
+    /// Whether the step experiment oscillates at any of the poses (the first that does ends
+    /// the search).
+    pub fn oscillates(&mut self, kp: f64, ka: f64) -> Result<bool> {
+        for rig in &mut self.0 {
+            if rig.oscillates(kp, ka)? {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+}
+
+/// The largest value in [lo, hi] at which `stable` holds, by bisection (`stable(lo)` assumed).
+fn limit(
+    mut lo: f64,
+    mut hi: f64,
+    iters: usize,
+    mut stable: impl FnMut(f64) -> Result<bool>,
+) -> Result<f64> {
+    if stable(hi)? {
+        return Ok(hi);
+    }
+    for _ in 0..iters {
+        let mid = 0.5 * (lo + hi);
+        if stable(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
+}
+
+/// Runs the procedure for every actuated joint and both feedback sources.
+pub fn tune(source: &SceneSource, sets: &[String]) -> Result<TunedGains> {
+    let (sc, model) = scene::load(source, sets)?;
+    sc.require_hydraulics(source, "tune")?;
+    Boom2::from_model(&model, &sc.output.tip_frame).map_err(|e| Error::Scene {
+        file: source.path.clone(),
+        msg: format!("tune: {e}"),
+    })?;
+    let joints: Vec<String> = sc
+        .actuators_resolved(&model)
+        .into_iter()
+        .map(|a| a.0)
+        .collect();
+    let mut out = TunedGains::new();
+    for (name, fb) in [
+        ("encoder", EstimatorKind::Encoder),
+        ("mems", EstimatorKind::Mems),
+    ] {
+        // P control, and each joint's Ka ceiling on its own (the other valve closed).
+        let mut per = BTreeMap::new();
+        let mut rigs = BTreeMap::new();
+        for j in &joints {
+            let r = rigs
+                .entry(j.clone())
+                .or_insert(StepRigs::new(&sc, &model, j, fb)?);
+            let p_lim = limit(0.05, 20.0, 9, |kp| Ok(!r.oscillates(kp, 0.0)?))?;
+            let ka_single = limit(0.0, 0.5, 9, |ka| Ok(!r.oscillates(0.8 * p_lim, ka)?))?;
+            per.insert(
+                j.clone(),
+                TunedJoint {
+                    p_kp: 0.8 * p_lim,
+                    p_kp_limit: p_lim,
+                    sfc_ka_ceiling: ka_single,
+                    sfc_path_scale: 1.0,
+                    ..Default::default()
+                },
+            );
+        }
+        path_check(&sc, &model, fb, ControllerKind::P, &mut per)?;
+        // The acceleration loops of the two joints couple through the boom's inertia, so with
+        // both joints closed the Ka ceiling is lower than either joint's alone: it is found on
+        // the whole path (Kp at the tuned P gains, which the path check has just made stable,
+        // so Ka = 0 is; the joints' single-joint ceilings scaled by one factor), and half of it
+        // is kept.
+        let c = limit(0.0, 1.0, 9, |c| {
+            let kp = gains(&per, |g| g.p_kp);
+            let ka = gains(&per, |g| c * g.sfc_ka_ceiling);
+            path_stable(&sc, &model, fb, ControllerKind::Sfc, kp, ka)
+        })?;
+        for (j, g) in per.iter_mut() {
+            g.sfc_ka_ceiling *= c;
+            g.sfc_ka = 0.5 * g.sfc_ka_ceiling;
+            let ka = g.sfc_ka;
+            let r = rigs.get_mut(j).expect("a rig per joint");
+            g.sfc_kp_limit = limit(0.8 * g.p_kp_limit, 40.0, 9, |kp| Ok(!r.oscillates(kp, ka)?))?;
+            g.sfc_kp = 0.8 * g.sfc_kp_limit;
+        }
+        path_check(&sc, &model, fb, ControllerKind::Sfc, &mut per)?;
+        out.insert(name.to_string(), per);
+    }
+    Ok(out)
+}
+
+/// One gain per joint of `per`.
+fn gains(
+    per: &BTreeMap<String, TunedJoint>,
+    f: impl Fn(&TunedJoint) -> f64,
+) -> BTreeMap<String, f64> {
+    gain_map(per.iter().map(|(j, g)| (j, f(g))))
+}
+
+/// Whether the default path runs stably (see [`path_run`]) with controller `kind`, feedback
+/// `feedback` and the gains `kp`, `ka`.
+fn path_stable(
+    base: &Scene,
+    model: &MachineModel,
+    feedback: EstimatorKind,
+    kind: ControllerKind,
+    kp: BTreeMap<String, f64>,
+    ka: BTreeMap<String, f64>,
+) -> Result<bool> {
+    let sc = PathConfig::custom(kind, feedback, kp, ka).apply(base, model)?;
+    Ok(path_run(&sc, model)?.stable)
+}
+
+/// The whole default path with both joints closed-loop (the two hydraulic modes couple them):
+/// scales the controller's Kp down by 0.85 until the path runs stably (at most 12 times); Ka,
+/// already set on the path, is kept.
+fn path_check(
+    base: &Scene,
+    model: &MachineModel,
+    feedback: EstimatorKind,
+    kind: ControllerKind,
+    per: &mut BTreeMap<String, TunedJoint>,
+) -> Result<()> {
+    let p = kind == ControllerKind::P;
+    for _ in 0..12 {
+        let (kp, ka) = if p {
+            (gains(per, |g| g.p_kp), gains(per, |_| 0.0))
+        } else {
+            (gains(per, |g| g.sfc_kp), gains(per, |g| g.sfc_ka))
+        };
+        if path_stable(base, model, feedback, kind, kp, ka)? {
+            break;
+        }
+        for g in per.values_mut() {
+            if p {
+                g.p_kp *= 0.85;
+            } else {
+                g.sfc_kp *= 0.85;
+                g.sfc_path_scale *= 0.85;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The paper's gains beside a tuned row (Table II, Sect. III.A).
+pub fn paper_gains_text(joint: &str, feedback: &str) -> &'static str {
+    match (joint, feedback) {
+        ("lift", "encoder") => "P 5.75; SFC Kp 15, Ka 0.025",
+        ("lift", _) => "P 5.75; SFC Kp 15, Ka 0.05",
+        ("tilt", "encoder") => "P 5.75; SFC Kp 10, Ka 0.011",
+        _ => "P 5.75; SFC Kp 10, Ka 0.02",
+    }
+}
+
+/// Refuses a preset path whose folder does not exist (before the tuning runs).
+pub fn check_preset_path(path: &std::path::Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(Error::Input(format!(
+                "--write {}: no folder {}",
+                path.display(),
+                dir.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Writes the `tuned` preset file (`scenes/presets/tuned_gains.toml`; rebuild to embed it).
+pub fn write_preset(path: &std::path::Path, t: &TunedGains) -> Result<()> {
+    let text = format!(
+        "# The `tuned` gain preset, written by `boomlab tune --write` (the paper's procedure, Sect. III.A,\n# on the simulated machine): per feedback source and joint. p_kp and sfc_kp keep 80 % of the\n# stability limits found (sfc_kp times the whole-path check's scale), sfc_ka half of the Ka\n# ceiling found on the whole path with both joints closed.\n{}",
+        toml::to_string(t).expect("toml")
+    );
+    std::fs::write(path, text).map_err(|e| Error::io(path, e))
+}

@@ -1,0 +1,117 @@
+//! Signal generators: the open-loop valve inputs and references a scene lists.
+
+use serde::{Deserialize, Serialize};
+
+/// One component of an open-loop valve command.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Signal {
+    /// `value` for all t.
+    Constant { value: f64 },
+    /// `value` from `t_s` on (for `duration_s`, if given).
+    Step {
+        t_s: f64,
+        value: f64,
+        #[serde(default)]
+        duration_s: Option<f64>,
+    },
+    /// Rises linearly from 0 at `t_s` to `value` at `t_s + duration_s`, then holds.
+    Ramp {
+        t_s: f64,
+        duration_s: f64,
+        value: f64,
+    },
+    /// `amplitude · sin(2π freq_hz (t − t_s) + phase_rad)` from `t_s` on (for `duration_s`).
+    Sine {
+        amplitude: f64,
+        freq_hz: f64,
+        #[serde(default)]
+        phase_rad: f64,
+        #[serde(default)]
+        t_s: f64,
+        #[serde(default)]
+        duration_s: Option<f64>,
+    },
+}
+
+impl Signal {
+    pub fn value(&self, t: f64) -> f64 {
+        let within = |t0: f64, d: Option<f64>| t >= t0 && d.is_none_or(|d| t < t0 + d);
+        match *self {
+            Signal::Constant { value } => value,
+            Signal::Step {
+                t_s,
+                value,
+                duration_s,
+            } => {
+                if within(t_s, duration_s) {
+                    value
+                } else {
+                    0.0
+                }
+            }
+            Signal::Ramp {
+                t_s,
+                duration_s,
+                value,
+            } => {
+                if t < t_s {
+                    0.0
+                } else if duration_s <= 0.0 || t >= t_s + duration_s {
+                    value
+                } else {
+                    value * (t - t_s) / duration_s
+                }
+            }
+            Signal::Sine {
+                amplitude,
+                freq_hz,
+                phase_rad,
+                t_s,
+                duration_s,
+            } => {
+                if within(t_s, duration_s) {
+                    amplitude * (2.0 * std::f64::consts::PI * freq_hz * (t - t_s) + phase_rad).sin()
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// The signal's numbers by key, for validation (`duration_s` 0 when open-ended).
+    pub fn numbers(&self) -> Vec<(&'static str, f64)> {
+        match *self {
+            Signal::Constant { value } => vec![("value", value)],
+            Signal::Step {
+                t_s,
+                value,
+                duration_s,
+            } => {
+                vec![
+                    ("t_s", t_s),
+                    ("value", value),
+                    ("duration_s", duration_s.unwrap_or(0.0)),
+                ]
+            }
+            Signal::Ramp {
+                t_s,
+                duration_s,
+                value,
+            } => vec![("t_s", t_s), ("duration_s", duration_s), ("value", value)],
+            Signal::Sine {
+                amplitude,
+                freq_hz,
+                phase_rad,
+                t_s,
+                duration_s,
+            } => vec![
+                ("amplitude", amplitude),
+                ("freq_hz", freq_hz),
+                ("phase_rad", phase_rad),
+                ("t_s", t_s),
+                ("duration_s", duration_s.unwrap_or(0.0)),
+            ],
+        }
+    }
+}

@@ -1,0 +1,389 @@
+//! Scenes: TOML files that say what to simulate (machine, rates, initial pose, hydraulics,
+//! inputs). Every table denies unknown keys; every field has a documented default except `seed`.
+//! `--set KEY=VALUE` overrides any field by its dotted path before the scene is checked.
+
+mod overrides;
+mod source;
+mod validate;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::hydraulics::{CylinderParams, FluidParams, SupplyParams};
+use crate::model::MachineModel;
+use crate::numerics::signal::Signal;
+
+pub use overrides::apply_overrides;
+pub use source::{SceneSource, BUILTIN_SCENES, DEFAULT_SCENE_NAME, DEFAULT_SCENE_TEXT};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// The file the scene came from (set by [`load`]; names it in errors).
+    #[serde(skip)]
+    pub file: PathBuf,
+    /// Name of the run (default: the file stem); the default output folder is `runs/<name>/`.
+    #[serde(default)]
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random stream of the run (required, so that a run is reproducible).
+    pub seed: u64,
+    /// The machine URDF, relative to the scene file (default `../urdf/hiab031.urdf`).
+    #[serde(default = "default_machine")]
+    pub machine: PathBuf,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    #[serde(default)]
+    pub rates: Rates,
+    #[serde(default)]
+    pub physics: PhysicsScene,
+    #[serde(default)]
+    pub initial: Initial,
+    #[serde(default)]
+    pub hydraulics: Hydraulics,
+    /// Valve-controlled cylinders by joint name: every joint J whose URDF has the frames
+    /// `J_cyl_base` and `J_cyl_rod` gets one with default parameters; an entry overrides them.
+    #[serde(default)]
+    pub actuators: BTreeMap<String, ActuatorScene>,
+    /// Open-loop valve commands by joint name: the sum of the listed signals, clamped to ±1.
+    #[serde(default)]
+    pub inputs: BTreeMap<String, Vec<Signal>>,
+    #[serde(default)]
+    pub sensors: crate::sensors::SensorsScene,
+    #[serde(default)]
+    pub estimation: crate::estimation::EstimationScene,
+    /// A Cartesian path for the tip (references, e_c).
+    #[serde(default)]
+    pub path: Option<crate::control::path::PathScene>,
+    /// Closed-loop control of every actuated joint (excludes `inputs`).
+    #[serde(default)]
+    pub control: Option<crate::control::joint::ControlScene>,
+    /// Rybarczyk's linear-drive experiment: a model-based controller on one prismatic joint.
+    #[serde(default)]
+    pub drive: Option<crate::control::drive::DriveScene>,
+    /// A draw-wire sensor on a prismatic joint and the loop at its sample rate
+    /// (identification excitation or PID; seeds/001_…).
+    #[serde(default)]
+    pub wire: Option<crate::control::wire::WireScene>,
+    #[serde(default)]
+    pub output: Output,
+}
+
+fn default_machine() -> PathBuf {
+    PathBuf::from("../urdf/hiab031.urdf")
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rates {
+    /// Control and sampling rate (Hz): one telemetry row per tick. Paper Sect. III: 500 Hz.
+    pub control_hz: f64,
+    /// Multibody rate (Hz), an integer multiple of `control_hz`.
+    pub physics_hz: f64,
+    /// RK4 substeps of the hydraulics per physics step.
+    pub hydraulic_substeps: usize,
+}
+
+impl Default for Rates {
+    fn default() -> Self {
+        Rates {
+            control_hz: 500.0,
+            physics_hz: 500.0,
+            hydraulic_substeps: 2,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsScene {
+    /// Gravity along world −Z (m/s²).
+    pub gravity_m_s2: f64,
+    /// URDF joint limits as hard stops: `auto` on joints that no attached cylinder bounds (an
+    /// actuated joint stops where its cylinder bottoms out, on the cylinder's end stops), `on`
+    /// everywhere, `off` nowhere.
+    pub joint_limits: JointLimits,
+    /// Rapier solver iterations.
+    pub solver_iterations: usize,
+    /// Insert the URDF collision shapes into Rapier as parry colliders (contacts stay off; no
+    /// effect on the dynamics, about 5 % slower).
+    pub colliders: bool,
+}
+
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum JointLimits {
+    #[default]
+    Auto,
+    On,
+    Off,
+}
+
+impl Default for PhysicsScene {
+    fn default() -> Self {
+        PhysicsScene {
+            gravity_m_s2: 9.81,
+            joint_limits: JointLimits::Auto,
+            solver_iterations: 1,
+            colliders: false,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Initial {
+    /// Initial joint coordinates by joint name (rad or m); missing joints start at 0 (or at
+    /// the nearest limit if 0 is outside them). The run starts at rest.
+    pub positions: BTreeMap<String, f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Hydraulics {
+    /// false: cylinders detached (no hydraulic force), for checks of the multibody alone.
+    pub enabled: bool,
+    /// Supply pressure (Pa). Paper Sect. III: 19.0 MPa.
+    pub supply_pressure_pa: f64,
+    /// Tank pressure (Pa).
+    pub tank_pressure_pa: f64,
+    /// Relief setting of the cylinder ports (Pa).
+    pub relief_pressure_pa: f64,
+    /// Relief flow gain (m³/s per Pa above the setting).
+    pub relief_gain_m3_s_pa: f64,
+    /// Cavitation floor (Pa, gauge).
+    pub min_pressure_pa: f64,
+    /// Effective bulk modulus at high pressure (Pa).
+    pub bulk_modulus_pa: f64,
+    /// Pressure scale of the bulk modulus's drop near the floor (Pa); 0 = constant.
+    pub air_knee_pa: f64,
+    /// Bulk modulus at the floor as a fraction of `bulk_modulus_pa`.
+    pub min_bulk_fraction: f64,
+    /// Pressure of the non-holding chamber in the initial equilibrium (Pa).
+    pub initial_low_pressure_pa: f64,
+    /// Pump pressure ripple as a fraction of the supply pressure (0 = none).
+    pub ripple_fraction: f64,
+    /// Number of pump pistons (ripple frequency = pistons × speed).
+    pub ripple_pistons: f64,
+    /// Pump shaft speed (rpm).
+    pub ripple_pump_rpm: f64,
+}
+
+impl Default for Hydraulics {
+    fn default() -> Self {
+        let s = SupplyParams::default();
+        let f = FluidParams::default();
+        Hydraulics {
+            enabled: true,
+            supply_pressure_pa: s.supply_pressure_pa,
+            tank_pressure_pa: s.tank_pressure_pa,
+            relief_pressure_pa: s.relief_pressure_pa,
+            relief_gain_m3_s_pa: s.relief_gain_m3_s_pa,
+            min_pressure_pa: s.min_pressure_pa,
+            bulk_modulus_pa: f.bulk_modulus_pa,
+            air_knee_pa: f.air_knee_pa,
+            min_bulk_fraction: f.min_bulk_fraction,
+            initial_low_pressure_pa: 2.0e6,
+            ripple_fraction: 0.0,
+            // A 9-piston axial pump at 1500 rpm: 225 Hz (plausible for the test stand's unit).
+            ripple_pistons: 9.0,
+            ripple_pump_rpm: 1500.0,
+        }
+    }
+}
+
+impl Hydraulics {
+    pub fn supply(&self) -> SupplyParams {
+        SupplyParams {
+            supply_pressure_pa: self.supply_pressure_pa,
+            tank_pressure_pa: self.tank_pressure_pa,
+            relief_pressure_pa: self.relief_pressure_pa,
+            relief_gain_m3_s_pa: self.relief_gain_m3_s_pa,
+            min_pressure_pa: self.min_pressure_pa,
+            ripple_fraction: self.ripple_fraction,
+            ripple_hz: self.ripple_pistons * self.ripple_pump_rpm / 60.0,
+        }
+    }
+
+    pub fn fluid(&self) -> FluidParams {
+        FluidParams {
+            bulk_modulus_pa: self.bulk_modulus_pa,
+            air_knee_pa: self.air_knee_pa,
+            min_bulk_fraction: self.min_bulk_fraction,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorScene {
+    /// false: this joint's cylinder is detached (the joint moves freely).
+    pub enabled: bool,
+    /// URDF frame of the cylinder's base pin (default `<joint>_cyl_base`).
+    pub base_frame: Option<String>,
+    /// URDF frame of the rod pin (default `<joint>_cyl_rod`).
+    pub rod_frame: Option<String>,
+    /// Cylinder, valve, friction and cushion parameters.
+    pub cylinder: CylinderParams,
+}
+
+impl Default for ActuatorScene {
+    fn default() -> Self {
+        ActuatorScene {
+            enabled: true,
+            base_frame: None,
+            rod_frame: None,
+            cylinder: CylinderParams::default(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// URDF frame whose position is the tip P(x, y) in telemetry.
+    pub tip_frame: String,
+    /// Joint whose plane and origin define the boom plane (default: the first joint).
+    pub plane_joint: Option<String>,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            tip_frame: "payload".into(),
+            plane_joint: None,
+        }
+    }
+}
+
+/// Parses and checks a scene against its machine; returns the scene and the machine model.
+pub fn load(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineModel)> {
+    let scene_err = |msg: String| Error::Scene {
+        file: source.path.clone(),
+        msg,
+    };
+    let mut value: toml::Value = toml::from_str::<toml::Table>(&source.text)
+        .map(toml::Value::Table)
+        .map_err(|e| scene_err(format!("not valid TOML: {}", one_line(e.message()))))?;
+    apply_overrides(&mut value, sets)?;
+    let mut scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = one_line(&e.into_inner().to_string());
+        if path == "." || path.is_empty() {
+            scene_err(inner)
+        } else {
+            scene_err(format!("field `{path}`: {inner}"))
+        }
+    })?;
+    scene.file = source.path.clone();
+    if scene.name.is_empty() {
+        scene.name = source
+            .path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("scene")
+            .to_string();
+    }
+    let machine_path = if scene.machine.is_absolute() {
+        scene.machine.clone()
+    } else {
+        source.dir.join(&scene.machine)
+    };
+    let model = crate::model::urdf::load_path_or_builtin(&machine_path)?;
+    scene.validate(&model).map_err(scene_err)?;
+    Ok((scene, model))
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+impl Scene {
+    /// A typed patch: a copy of the scene changed by `patch`, checked against the machine as a
+    /// loaded scene is (the error names the scene's file). Experiments change runs this way;
+    /// `--set` text is for users.
+    pub fn patched(&self, model: &MachineModel, patch: impl FnOnce(&mut Scene)) -> Result<Scene> {
+        let mut s = self.clone();
+        patch(&mut s);
+        s.validate(model).map_err(|msg| Error::Scene {
+            file: s.file.clone(),
+            msg,
+        })?;
+        Ok(s)
+    }
+
+    /// Refuses the scene for `command` (an experiment through the valves) when its hydraulics
+    /// are off.
+    pub fn require_hydraulics(&self, source: &SceneSource, command: &str) -> Result<()> {
+        if self.hydraulics.enabled {
+            return Ok(());
+        }
+        Err(Error::Scene {
+            file: source.path.clone(),
+            msg: format!(
+                "field `hydraulics.enabled`: {command} needs the hydraulics on (the valves move nothing)"
+            ),
+        })
+    }
+
+    /// Actuators after defaults, in joint order: (joint name, base frame, rod frame,
+    /// parameters). A joint is actuated when its `actuators.<joint>` entry names its frames, or
+    /// when its URDF has the frames `<joint>_cyl_base` and `<joint>_cyl_rod`; an entry with
+    /// `enabled = false` detaches it.
+    pub fn actuators_resolved(
+        &self,
+        model: &MachineModel,
+    ) -> Vec<(String, String, String, CylinderParams)> {
+        let default = ActuatorScene::default();
+        model
+            .joints
+            .iter()
+            .filter_map(|j| {
+                let entry = self.actuators.get(&j.name);
+                let a = entry.unwrap_or(&default);
+                let base = a
+                    .base_frame
+                    .clone()
+                    .unwrap_or_else(|| format!("{}_cyl_base", j.name));
+                let rod = a
+                    .rod_frame
+                    .clone()
+                    .unwrap_or_else(|| format!("{}_cyl_rod", j.name));
+                let has_frames = model.frame(&base).is_some() && model.frame(&rod).is_some();
+                (a.enabled && (has_frames || entry.is_some()))
+                    .then(|| (j.name.clone(), base, rod, a.cylinder.clone()))
+            })
+            .collect()
+    }
+
+    /// The initial joint coordinates: given, else 0 clamped into the limits.
+    pub fn initial_positions(&self, model: &MachineModel) -> Vec<f64> {
+        // With a path, joints not given start where the path does.
+        let on_path = self.path.as_ref().and_then(|p| {
+            let boom = crate::control::kinematics::Boom2::from_model(model, &self.output.tip_frame)
+                .ok()?;
+            boom.inverse(*p.points_m.first()?)
+        });
+        model
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| {
+                self.initial
+                    .positions
+                    .get(&j.name)
+                    .copied()
+                    .or_else(|| on_path.map(|q| q[k]))
+                    .unwrap_or_else(|| match j.limits {
+                        Some((lo, hi)) => 0.0f64.clamp(lo, hi),
+                        None => 0.0,
+                    })
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,87 @@
+//! The valve-controlled cylinders placed in the multibody: their anchors, state and the
+//! geometry that ties a cylinder's length to the joints.
+
+use nalgebra::{Point3, Vector3};
+
+use crate::hydraulics::{Actuator, ActuatorState, CylinderForce};
+use crate::model::{JointKind, MachineModel};
+use crate::numerics::signal::Signal;
+use crate::physics::Physics;
+
+/// A point fixed on a model body.
+#[derive(Clone, Copy, Debug)]
+pub struct BodyPoint {
+    pub body: usize,
+    pub p_b: Vector3<f64>,
+}
+
+/// One valve-controlled cylinder placed between two anchors.
+#[derive(Clone, Debug)]
+pub struct ActuatorSlot {
+    pub name: String,
+    pub joint: usize,
+    pub act: Actuator,
+    pub base: BodyPoint,
+    pub rod: BodyPoint,
+    pub signals: Vec<Signal>,
+    pub state: ActuatorState,
+    pub force: CylinderForce,
+    /// Last command (normalised).
+    pub u: f64,
+    /// Pin-to-pin length (m) and its rate (m/s) at the last physics step.
+    pub length_m: f64,
+    pub rate_m_s: f64,
+    /// World positions of the base and rod pins at the last physics step.
+    pub p_base_w: Vector3<f64>,
+    pub p_rod_w: Vector3<f64>,
+    /// The velocity-dependent forces' local damping at the last step's (L, v) (N s/m), which
+    /// the next step hands to the multibody's implicit joint damping.
+    pub damping_n_s_m: f64,
+}
+
+impl ActuatorSlot {
+    /// The open-loop command of an actuator's scene signals at time t (their sum, within ±1).
+    pub fn scene_command(&self, t: f64) -> f64 {
+        self.signals
+            .iter()
+            .map(|s| s.value(t))
+            .sum::<f64>()
+            .clamp(-1.0, 1.0)
+    }
+}
+
+pub fn body_point(model: &MachineModel, frame: &str) -> Option<BodyPoint> {
+    model.frame(frame).map(|f| BodyPoint {
+        body: f.body,
+        p_b: f.x_bf.translation.vector,
+    })
+}
+
+/// ∂L/∂q_j of a cylinder at its pins' current world positions: how fast joint j lengthens it
+/// (m/rad or m/m).
+pub fn cylinder_arm(model: &MachineModel, physics: &Physics, a: &ActuatorSlot, j: usize) -> f64 {
+    let moves_rod = model.moves(j, a.rod.body);
+    let moves_base = model.moves(j, a.base.body);
+    if moves_rod == moves_base {
+        return 0.0;
+    }
+    let (o, axis) = physics.joint_axis_world(model, j);
+    let dp = |p: &Vector3<f64>| match model.joints[j].kind {
+        JointKind::Prismatic => axis,
+        _ => axis.cross(&(p - o)),
+    };
+    let d = if moves_rod {
+        dp(&a.p_rod_w)
+    } else {
+        -dp(&a.p_base_w)
+    };
+    (a.p_rod_w - a.p_base_w).dot(&d) / a.length_m
+}
+
+/// Pin-to-pin length of two anchors at joint coordinates q (m), from the model.
+pub fn anchor_length(model: &MachineModel, q: &[f64], a: &BodyPoint, b: &BodyPoint) -> f64 {
+    let x_wb = model.body_poses(q);
+    let pa = x_wb[a.body] * Point3::from(a.p_b);
+    let pb = x_wb[b.body] * Point3::from(b.p_b);
+    (pb - pa).norm()
+}

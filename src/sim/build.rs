@@ -1,0 +1,405 @@
+//! Building a [`Sim`] from a loaded scene: the multibody at the initial pose, the cylinders
+//! on their anchors with the stroke checked against the joint limits, the time step checked
+//! against the hydraulics' stiffness, the sensors, estimators and the controller slot, and the
+//! chamber pressures of the static equilibrium.
+
+use nalgebra::{DMatrix, DVector, Point3, Vector3};
+
+use super::actuator::{anchor_length, body_point, cylinder_arm, ActuatorSlot};
+use super::Sim;
+use crate::control::drive::Rybarczyk;
+use crate::control::joint::Controller;
+use crate::control::kinematics::Boom2;
+use crate::control::loops::{ControlLoop, DriveLoop, JointLoop, WireLoopSlot};
+use crate::control::path::PathRef;
+use crate::control::wire::WireLoop;
+use crate::error::{num, Error, Result};
+use crate::estimation::{self, Feedback, JointEstimate};
+use crate::hydraulics::{Actuator, ActuatorState, CylinderForce};
+use crate::model::{JointKind, MachineModel};
+use crate::physics::{Physics, PhysicsOptions};
+use crate::scene::{JointLimits, Scene};
+use crate::sensors::position::PositionSensor;
+use crate::sensors::wire::WireSensor;
+use crate::sensors::SensorSuite;
+
+impl Sim {
+    /// Builds the simulation at the scene's initial pose, in static equilibrium.
+    pub fn new(scene: &Scene, model: MachineModel) -> Result<Sim> {
+        let input_err = |msg: String| Error::Scene {
+            file: scene.file.clone(),
+            msg,
+        };
+        let q0 = scene.initial_positions(&model);
+        let gravity_w = Vector3::new(0.0, 0.0, -scene.physics.gravity_m_s2);
+        let dt = 1.0 / scene.rates.physics_hz;
+        let resolved = scene.actuators_resolved(&model);
+        let joint_limits = model
+            .joints
+            .iter()
+            .map(|j| match scene.physics.joint_limits {
+                JointLimits::On => true,
+                JointLimits::Off => false,
+                JointLimits::Auto => {
+                    !(scene.hydraulics.enabled && resolved.iter().any(|a| a.0 == j.name))
+                }
+            })
+            .collect();
+        let physics = Physics::new(
+            &model,
+            &PhysicsOptions {
+                dt_s: dt,
+                gravity_m_s2: gravity_w,
+                joint_limits,
+                solver_iterations: scene.physics.solver_iterations,
+                colliders: scene.physics.colliders,
+            },
+            &q0,
+        );
+        let mut actuators = Vec::new();
+        for (name, base_frame, rod_frame, params) in resolved {
+            let joint = model.joint_index(&name).expect("validated joint");
+            let base = body_point(&model, &base_frame).ok_or_else(|| {
+                input_err(format!(
+                    "actuator `{name}`: no frame `{base_frame}` in the machine"
+                ))
+            })?;
+            let rod = body_point(&model, &rod_frame).ok_or_else(|| {
+                input_err(format!(
+                    "actuator `{name}`: no frame `{rod_frame}` in the machine"
+                ))
+            })?;
+            let (lo, hi) = model.joints[joint].limits.ok_or_else(|| {
+                input_err(format!(
+                    "actuator `{name}`: joint `{name}` has no limits to place the stroke in"
+                ))
+            })?;
+            let length_at = |qj: f64| {
+                let mut q = q0.clone();
+                q[joint] = qj;
+                anchor_length(&model, &q, &base, &rod)
+            };
+            let (l_lo, l_hi) = (length_at(lo), length_at(hi));
+            let (l_min, l_max) = (l_lo.min(l_hi), l_lo.max(l_hi));
+            if (l_max - l_min - params.stroke_m).abs() > 2e-3 {
+                return Err(input_err(format!(
+                    "actuator `{name}`: the limits of joint `{name}` ({}..{}) span a cylinder length of {} mm, but its stroke is {:.1} mm",
+                    num(lo, 4),
+                    num(hi, 4),
+                    num((l_max - l_min) * 1e3, 1),
+                    params.stroke_m * 1e3
+                )));
+            }
+            let act = Actuator::new(
+                params,
+                scene.hydraulics.supply(),
+                scene.hydraulics.fluid(),
+                l_min,
+            );
+            actuators.push(ActuatorSlot {
+                name: name.clone(),
+                joint,
+                act,
+                base,
+                rod,
+                signals: scene.inputs.get(&name).cloned().unwrap_or_default(),
+                state: ActuatorState::default(),
+                force: CylinderForce::default(),
+                u: 0.0,
+                length_m: 0.0,
+                rate_m_s: 0.0,
+                p_base_w: Vector3::zeros(),
+                p_rod_w: Vector3::zeros(),
+                damping_n_s_m: 0.0,
+            });
+        }
+        let tip = body_point(&model, &scene.output.tip_frame).expect("validated tip frame");
+        let plane_joint = scene
+            .output
+            .plane_joint
+            .as_ref()
+            .and_then(|n| model.joint_index(n))
+            .unwrap_or(0);
+        let x_wb = model.body_poses(&q0);
+        let (o_w, a_w) = model.joint_axis_world(plane_joint, &x_wb);
+        let up = -gravity_w.try_normalize(1e-12).unwrap_or(-Vector3::z());
+        // The plane of a revolute joint is normal to its axis; a prismatic joint moves along
+        // its axis, so its plane's horizontal is the axis's horizontal part.
+        let horizontal = match model.joints.get(plane_joint).map(|j| j.kind) {
+            Some(JointKind::Prismatic) => (a_w - up * up.dot(&a_w)).try_normalize(1e-9),
+            _ => up.cross(&a_w).try_normalize(1e-9),
+        }
+        .unwrap_or(Vector3::y());
+        let n = model.joints.len();
+        let mut sim = Sim {
+            steps_per_tick: (scene.rates.physics_hz / scene.rates.control_hz).round() as usize,
+            model,
+            scene: scene.clone(),
+            physics,
+            actuators,
+            gravity_w,
+            t_s: 0.0,
+            physics_steps: 0,
+            q: q0,
+            qd: vec![0.0; n],
+            qdd: vec![0.0; n],
+            tip,
+            plane: (o_w, horizontal, up),
+            columns: Default::default(),
+            row: Vec::new(),
+            damping: vec![0.0; n],
+            sensors: None,
+            positions: Vec::new(),
+            position_readings: Vec::new(),
+            estimators: Vec::new(),
+            estimator_kinds: Vec::new(),
+            estimates: Vec::new(),
+            feedback: Feedback::new(&scene.estimation, n),
+            feedback_index: 0,
+            fb: vec![JointEstimate::default(); n],
+            motions: Vec::new(),
+            sensor_columns: Vec::new(),
+            sensor_row: Vec::new(),
+            path: None,
+            control: None,
+            q_ref: Vec::new(),
+            tip_ref: [0.0; 2],
+            e_c: 0.0,
+            cmd: Vec::new(),
+            u_joint: vec![None; n],
+            old_lengths: Vec::new(),
+        };
+        sim.q_ref = sim.q.clone();
+        if let Some(p) = &scene.path {
+            let boom = Boom2::from_model(&sim.model, &scene.output.tip_frame).map_err(input_err)?;
+            sim.path = Some(PathRef::new(p, boom).map_err(input_err)?);
+        }
+        sim.update_cylinder_kinematics();
+        if sim.scene.hydraulics.enabled {
+            sim.check_step_stability().map_err(input_err)?;
+        }
+        if scene.sensors.enabled {
+            let suite = SensorSuite::new(
+                &scene.sensors,
+                &sim.model,
+                scene.seed,
+                scene.rates.physics_hz,
+                scene.rates.control_hz,
+            );
+            sim.sensor_columns = suite.columns(&sim.model);
+            sim.sensors = Some(suite);
+            sim.sample_mems();
+        }
+        let kinds = scene.estimation.resolved(
+            sim.sensors.as_ref().is_some_and(|s| !s.chips.is_empty()),
+            sim.sensors.is_some(),
+        );
+        // The lag the MEMS estimators predict over: the latency the chips apply (whole samples
+        // at their rate) plus the gyro filter's group delay.
+        let bw = scene.sensors.errors().gyro.bandwidth_hz;
+        let lag = sim.chip_latency_s()
+            + if bw > 0.0 && bw.is_finite() {
+                std::f64::consts::SQRT_2 / (std::f64::consts::TAU * bw)
+            } else {
+                0.0
+            };
+        for &kind in &kinds {
+            let e = estimation::build(
+                kind,
+                &scene.estimation,
+                &sim.model,
+                sim.sensors.as_ref(),
+                scene.rates.control_hz,
+                lag,
+            )
+            .map_err(|m| input_err(format!("field `estimation.estimators`: {m}")))?;
+            sim.estimators.push(e);
+        }
+        sim.feedback_index = kinds
+            .iter()
+            .position(|k| *k == scene.estimation.feedback)
+            .expect("validated feedback");
+        sim.estimator_kinds = kinds;
+        sim.estimates = vec![vec![JointEstimate::default(); n]; sim.estimators.len()];
+        sim.control = sim.build_control(&input_err)?;
+        sim.position_readings = vec![0.0; sim.positions.len()];
+        sim.update_reference();
+        sim.columns = sim.make_columns();
+        if sim.scene.hydraulics.enabled {
+            sim.set_equilibrium_pressures().map_err(input_err)?;
+        }
+        for a in &mut sim.actuators {
+            a.damping_n_s_m = a.act.damping(a.length_m, a.rate_m_s);
+        }
+        Ok(sim)
+    }
+
+    /// The controller slot: the boom's joint controllers, Rybarczyk's drive controller or the
+    /// draw-wire loop (the scene allows at most one), with the position sensors they read.
+    fn build_control(
+        &mut self,
+        input_err: &dyn Fn(String) -> Error,
+    ) -> Result<Option<Box<dyn ControlLoop>>> {
+        let n = self.model.joints.len();
+        if let Some(c) = &self.scene.control {
+            let controller = Controller::new(c, &self.model, self.scene.estimation.feedback);
+            let engage_s = self.scene.estimation.bias_calibration_s;
+            return Ok(Some(Box::new(JointLoop::new(controller, n, engage_s))));
+        }
+        if let Some(d) = &self.scene.drive {
+            let j = self.model.joint_index(&d.joint).expect("validated");
+            let act = self
+                .actuators
+                .iter()
+                .find(|a| a.joint == j)
+                .ok_or_else(|| {
+                    input_err(format!(
+                        "field `drive.joint`: `{}` has no cylinder",
+                        d.joint
+                    ))
+                })?;
+            // The model's valve: the flow the real valve gives the unloaded cylinder at the
+            // nominal supply, where p_A A = p_B a A and Q_B = a Q_A give
+            // p_S − p_A = p_S / (1 + a³).
+            let a = act.act.area_b_m2 / act.act.area_a_m2;
+            let k = d.model.flow_gain_m3_s.unwrap_or_else(|| {
+                act.act.k_v * (d.model.nominal_supply_pa / (1.0 + a.powi(3))).sqrt()
+            });
+            let chip = self
+                .sensors
+                .as_ref()
+                .and_then(|s| s.chips.iter().position(|c| c.spec.name == d.accel_chip))
+                .expect("validated chip");
+            self.positions.push(PositionSensor::Quantised {
+                joint: j,
+                resolution_m: d.reference_resolution_m,
+            });
+            return Ok(Some(Box::new(DriveLoop {
+                drive: Rybarczyk::new(d.clone(), k, j, self.q[j]),
+                chip,
+                reference: self.positions.len() - 1,
+            })));
+        }
+        if let Some(w) = &self.scene.wire {
+            let j = self.model.joint_index(&w.joint).expect("validated");
+            self.positions.push(PositionSensor::DrawWire {
+                joint: j,
+                sensor: WireSensor::new(w.sensor.clone(), self.q[j]),
+            });
+            let wire = WireLoop::new(w.clone(), j, self.q[j], self.scene.rates.control_hz);
+            return Ok(Some(Box::new(WireLoopSlot {
+                wire,
+                sensor: self.positions.len() - 1,
+            })));
+        }
+        Ok(None)
+    }
+
+    /// Solves the chamber pressures that hold the initial pose: cylinder forces F with
+    /// Σ_c F_c ∂L_c/∂q_j = −τ_g,j (least squares), then each cylinder's pressures for its F.
+    fn set_equilibrium_pressures(&mut self) -> std::result::Result<(), String> {
+        let tau_g = self.model.gravity_torques(&self.q, &self.gravity_w);
+        let n = self.model.joints.len();
+        let m = self.actuators.len();
+        if m == 0 {
+            return Ok(());
+        }
+        let x_wb = self.model.body_poses(&self.q);
+        let mut g = DMatrix::zeros(n, m);
+        for (c, a) in self.actuators.iter().enumerate() {
+            let pb = (x_wb[a.base.body] * Point3::from(a.base.p_b)).coords;
+            let pr = (x_wb[a.rod.body] * Point3::from(a.rod.p_b)).coords;
+            let u = (pr - pb).normalize();
+            for j in 0..n {
+                let d = self.model.point_jacobian_column(j, a.rod.body, &pr, &x_wb)
+                    - self.model.point_jacobian_column(j, a.base.body, &pb, &x_wb);
+                g[(j, c)] = u.dot(&d);
+            }
+        }
+        let rhs = -DVector::from_vec(tau_g);
+        let forces = g
+            .clone()
+            .svd(true, true)
+            .solve(&rhs, 1e-12)
+            .map_err(|e| format!("cannot solve the initial equilibrium: {e}"))?;
+        let low = self.scene.hydraulics.initial_low_pressure_pa;
+        for (c, a) in self.actuators.iter_mut().enumerate() {
+            let (pa, pb) = a
+                .act
+                .equilibrium_pressures(forces[c], low)
+                .map_err(|e| format!("actuator `{}` at the initial pose: {e}", a.name))?;
+            a.state.pa_pa = pa;
+            a.state.pb_pa = pb;
+            a.force = a.act.force(&a.state, a.length_m, 0.0);
+        }
+        Ok(())
+    }
+
+    /// Refuses time steps the hydraulics cannot be integrated with: the oil-spring mode of each
+    /// cylinder (stiffest over its stroke, against the joint's inertia at the initial pose) must
+    /// keep ω·dt < 1 for the staggered coupling, and the pressure ODE's fastest rate (the
+    /// laminar flow gain of a fully open valve into the smallest chamber) λ·h < 2.5 for RK4.
+    fn check_step_stability(&self) -> std::result::Result<(), String> {
+        let m = self.model.mass_matrix(&self.q);
+        let dt = self.physics.dt();
+        let h = dt / self.scene.rates.hydraulic_substeps as f64;
+        for a in &self.actuators {
+            let act = &a.act;
+            let beta = act.fluid.bulk_modulus_pa;
+            let k = [0.0, act.cyl.stroke_m]
+                .iter()
+                .map(|&s| {
+                    let (va, vb) = act.chamber_volumes(act.retracted_length_m + s);
+                    beta * (act.area_a_m2.powi(2) / va + act.area_b_m2.powi(2) / vb)
+                })
+                .fold(0.0, f64::max);
+            let r = cylinder_arm(&self.model, &self.physics, a, a.joint);
+            let omega = r.abs() * (k / m[(a.joint, a.joint)]).sqrt();
+            if omega * dt >= 1.0 {
+                return Err(format!(
+                    "rates.physics_hz: actuator `{}` has an oil-spring mode at {omega:.0} rad/s; the {:.2} ms step needs physics_hz ≥ {:.0}",
+                    a.name,
+                    dt * 1e3,
+                    omega.ceil()
+                ));
+            }
+            let v_min = act.cyl.dead_volume_a_m3.min(act.cyl.dead_volume_b_m3);
+            let gain = act.k_v * 1.25 / act.cyl.valve.laminar_dp_pa.sqrt()
+                + act.cyl.leakage_m3_s_pa
+                + act.supply.relief_gain_m3_s_pa;
+            let lambda = beta / v_min * gain;
+            if lambda * h >= 2.5 {
+                // Name the largest of the three flow gains that set λ = β/V_min · Σ ∂Q/∂p.
+                let parts = [
+                    (
+                        act.k_v * 1.25 / act.cyl.valve.laminar_dp_pa.sqrt(),
+                        format!(
+                            "actuators.{}.cylinder.valve (nominal_flow_m3_s, laminar_dp_pa)",
+                            a.name
+                        ),
+                    ),
+                    (
+                        act.cyl.leakage_m3_s_pa,
+                        format!("actuators.{}.cylinder.leakage_m3_s_pa", a.name),
+                    ),
+                    (
+                        act.supply.relief_gain_m3_s_pa,
+                        "hydraulics.relief_gain_m3_s_pa".to_string(),
+                    ),
+                ];
+                let cause = parts
+                    .iter()
+                    .max_by(|x, y| x.0.total_cmp(&y.0))
+                    .map(|p| p.1.clone())
+                    .unwrap_or_default();
+                return Err(format!(
+                    "rates.hydraulic_substeps: actuator `{}` has pressure dynamics at {lambda:.3e} 1/s (mostly from {cause}); RK4 needs substeps of at most {:.3e} ms (now {:.3} ms)",
+                    a.name,
+                    2.5 / lambda * 1e3,
+                    h * 1e3
+                ));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,95 @@
+//! The telemetry row of a tick and its column names (`telemetry.csv`; the README lists every
+//! column).
+
+use super::Sim;
+use crate::telemetry::{Channel, Columns, CylinderSignal, Quantity};
+
+impl Sim {
+    /// Telemetry column names.
+    pub fn columns(&self) -> &[String] {
+        &self.columns.names
+    }
+
+    /// The telemetry layout: each column's channel and name.
+    pub fn layout(&self) -> &Columns {
+        &self.columns
+    }
+
+    /// The telemetry column of a channel, if the run has it.
+    pub fn channel(&self, ch: Channel) -> Option<usize> {
+        self.columns.index(ch)
+    }
+
+    /// `sensors.csv` column names (empty without sensors).
+    pub fn sensor_columns(&self) -> &[String] {
+        &self.sensor_columns
+    }
+
+    /// The row's channels, in the order [`Sim::fill_row`] writes them.
+    pub(super) fn make_columns(&self) -> Columns {
+        let joints: Vec<String> = self.model.joints.iter().map(|j| j.name.clone()).collect();
+        let n = joints.len();
+        let mut c = vec![Channel::Time];
+        for j in 0..n {
+            c.extend(Quantity::ALL.map(|q| Channel::Joint(j, q)));
+            if self.actuators.iter().any(|a| a.joint == j) {
+                c.extend(CylinderSignal::ALL.map(|s| Channel::Cylinder(j, s)));
+            }
+        }
+        c.extend([Channel::TipX, Channel::TipY, Channel::Energy]);
+        if self.path.is_some() {
+            c.extend((0..n).map(Channel::Reference));
+            c.extend([Channel::TipXRef, Channel::TipYRef, Channel::TrackingError]);
+        }
+        for j in 0..n {
+            c.extend(Quantity::ALL.map(|q| Channel::FedBack(j, q)));
+        }
+        for &e in &self.estimator_kinds {
+            for j in 0..n {
+                c.extend(Quantity::ALL.map(|q| Channel::Estimate(e, j, q)));
+            }
+        }
+        if let Some(control) = &self.control {
+            c.extend(control.channels().iter().map(|&l| Channel::Loop(l)));
+        }
+        Columns::new(c, &joints)
+    }
+
+    pub(super) fn fill_row(&mut self) {
+        let mut row = std::mem::take(&mut self.row);
+        row.clear();
+        row.push(self.t_s);
+        for j in 0..self.model.joints.len() {
+            row.extend([self.q[j], self.qd[j], self.qdd[j]]);
+            if let Some(a) = self.actuators.iter().find(|a| a.joint == j) {
+                row.extend([
+                    a.u,
+                    a.state.spool,
+                    a.state.pa_pa,
+                    a.state.pb_pa,
+                    a.length_m,
+                    a.rate_m_s,
+                    a.force.total_n,
+                ]);
+            }
+        }
+        let (x, y) = self.tip_xy();
+        row.extend([x, y, self.mechanical_energy()]);
+        if self.path.is_some() {
+            row.extend_from_slice(&self.q_ref);
+            row.extend([self.tip_ref[0], self.tip_ref[1], self.e_c]);
+        }
+        for f in &self.fb {
+            row.extend([f.q, f.qd, f.qdd]);
+        }
+        for est in &self.estimates {
+            for e in est {
+                row.extend([e.q, e.qd, e.qdd]);
+            }
+        }
+        if let Some(control) = &self.control {
+            control.fill_row(&mut row);
+        }
+        self.row = row;
+    }
+}

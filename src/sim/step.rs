@@ -1,0 +1,150 @@
+//! One multibody step inside a control tick: the cylinders' forces into the multibody, the
+//! step, the joint state read back, the hydraulics integrated over it, the MEMS chips sampled
+//! on their own clock, and the checks that stop a blow-up.
+
+use super::actuator::cylinder_arm;
+use super::{Sim, MAX_JOINT_RATE, MAX_OVERTRAVEL_M, MAX_PRESSURE_OVER_RELIEF};
+use crate::error::{Error, Result};
+
+impl Sim {
+    /// One multibody step with the held commands, staggered like leapfrog: the forces from the
+    /// pressures at t_n move the multibody to t_{n+1}; then the hydraulics integrate over
+    /// [t_n, t_{n+1}] with each cylinder moving at its exact mean rate (L_{n+1} − L_n)/h over
+    /// the step, and give the forces for the next step. Second order for the
+    /// hydraulic-mechanical mode, and the oil volumes balance the displacement exactly.
+    pub(super) fn physics_step(&mut self) -> Result<()> {
+        let dt = self.physics.dt();
+        let substeps = self.scene.rates.hydraulic_substeps;
+        let hydraulics = self.scene.hydraulics.enabled;
+        self.physics.clear_forces();
+        self.damping.copy_from_slice(self.physics.base_damping());
+        for a in &self.actuators {
+            // The velocity-dependent part (friction slope, cushion) goes to the multibody's
+            // implicit joint damping c·r², r = ∂L/∂q; the explicit force is what remains.
+            let c = if hydraulics { a.damping_n_s_m } else { 0.0 };
+            if c > 0.0 {
+                for (j, d) in self.damping.iter_mut().enumerate() {
+                    let r = cylinder_arm(&self.model, &self.physics, a, j);
+                    *d += c * r * r;
+                }
+            }
+            let f_w = (a.p_rod_w - a.p_base_w) / a.length_m * (a.force.total_n + c * a.rate_m_s);
+            self.physics
+                .add_force_at_point(a.rod.body, &f_w, &a.p_rod_w);
+            self.physics
+                .add_force_at_point(a.base.body, &-f_w, &a.p_base_w);
+        }
+        self.physics.set_joint_damping(&self.damping);
+        self.physics.step();
+        let t0 = self.physics_steps as f64 * dt;
+        self.physics_steps += 1;
+        // qdd first holds the old rates, then their difference quotient (exact for the
+        // multibody's semi-implicit Euler step).
+        self.qdd.copy_from_slice(&self.qd);
+        self.physics.joint_positions(&mut self.q);
+        self.physics.joint_velocities(&mut self.qd);
+        for j in 0..self.q.len() {
+            self.qdd[j] = (self.qd[j] - self.qdd[j]) / dt;
+        }
+        self.old_lengths.clear();
+        self.old_lengths
+            .extend(self.actuators.iter().map(|a| a.length_m));
+        self.update_cylinder_kinematics();
+        if hydraulics {
+            for (a, &l0) in self.actuators.iter_mut().zip(&self.old_lengths) {
+                let mean_rate = (a.length_m - l0) / dt;
+                a.act
+                    .step_at(&mut a.state, a.u, l0, mean_rate, dt, substeps, t0);
+                (a.force, a.damping_n_s_m) =
+                    a.act.force_and_damping(&a.state, a.length_m, a.rate_m_s);
+            }
+        }
+        self.t_s = self.physics_steps as f64 * dt;
+        if let Some(n) = self.sensors.as_ref().map(|s| s.steps_per_sample) {
+            if self.physics_steps.is_multiple_of(n as u64) {
+                self.sample_mems();
+            }
+        }
+        self.check_bounds()
+    }
+
+    /// Each cylinder's pin positions, length and rate from the multibody's pose.
+    pub(super) fn update_cylinder_kinematics(&mut self) {
+        for a in &mut self.actuators {
+            let (pb, vb) = self.physics.point_state(a.base.body, &a.base.p_b);
+            let (pr, vr) = self.physics.point_state(a.rod.body, &a.rod.p_b);
+            let d = pr - pb;
+            a.length_m = d.norm();
+            a.rate_m_s = d.dot(&(vr - vb)) / a.length_m;
+            a.p_base_w = pb;
+            a.p_rod_w = pr;
+        }
+    }
+
+    /// ∂L/∂q of the cylinder that drives joint `j`, at the current pose (m/rad or m/m): positive
+    /// when lengthening it (a positive valve command opens P→A) raises the joint.
+    pub fn cylinder_arm(&self, j: usize) -> Option<f64> {
+        self.actuators
+            .iter()
+            .find(|a| a.joint == j)
+            .map(|a| cylinder_arm(&self.model, &self.physics, a, j))
+    }
+
+    /// Stops a run that has left the physical region, naming the time and the quantity.
+    fn check_bounds(&self) -> Result<()> {
+        let fail = |msg: String| Err(Error::Numerical { t_s: self.t_s, msg });
+        for (j, joint) in self.model.joints.iter().enumerate() {
+            if !self.q[j].is_finite() || !self.qd[j].is_finite() {
+                return fail(format!(
+                    "joint `{}` state is not finite (numerical blow-up)",
+                    joint.name
+                ));
+            }
+            if self.qd[j].abs() > MAX_JOINT_RATE {
+                return fail(format!(
+                    "joint `{}` rate {:.3e} is beyond the physical bound {MAX_JOINT_RATE} (numerical blow-up)",
+                    joint.name, self.qd[j]
+                ));
+            }
+        }
+        // Detached cylinders (hydraulics off) follow the joints wherever they go.
+        let attached = if self.scene.hydraulics.enabled {
+            &self.actuators[..]
+        } else {
+            &[]
+        };
+        for a in attached {
+            let bound = MAX_PRESSURE_OVER_RELIEF * a.act.supply.relief_pressure_pa;
+            for (p, ch) in [(a.state.pa_pa, "A"), (a.state.pb_pa, "B")] {
+                if !p.is_finite() || p > bound {
+                    return fail(format!(
+                        "actuator `{}` chamber {ch} pressure {p:.3e} Pa is beyond the physical bound {bound:.3e} Pa (numerical blow-up)",
+                        a.name
+                    ));
+                }
+            }
+            let s = a.act.piston_position(a.length_m);
+            if !s.is_finite() || s < -MAX_OVERTRAVEL_M || s > a.act.cyl.stroke_m + MAX_OVERTRAVEL_M
+            {
+                return fail(format!(
+                    "actuator `{}` piston at {s:.4} m is beyond its end stops 0..{} m by more than {MAX_OVERTRAVEL_M} m (numerical blow-up)",
+                    a.name, a.act.cyl.stroke_m
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Samples the MEMS chips from the current multibody state.
+    pub(super) fn sample_mems(&mut self) {
+        if let Some(s) = &mut self.sensors {
+            self.model.body_motions_at_poses(
+                self.physics.body_poses(),
+                &self.qd,
+                &self.qdd,
+                &mut self.motions,
+            );
+            s.sample_mems(&self.motions, &self.gravity_w);
+        }
+    }
+}
