@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::estimation::EstimatorKind;
 use crate::experiments::toolkit::outputs::check_row_memory;
 use crate::scene::{self, SceneSource};
@@ -92,7 +92,7 @@ pub fn bench(
                 };
                 let (stream, errors) = viz::open_stream(&scene.name, &opts);
                 let Some(stream) = stream else {
-                    return Err(crate::Error::Input(errors.join("; ")));
+                    return Err(Error::Input(errors.join("; ")));
                 };
                 let control_hz = scene.rates.control_hz;
                 let mut rs = RerunSink::new(stream, Scenery::of(&sim), control_hz, false);
