@@ -50,11 +50,11 @@ enum Command {
     CalibrateCompensation(cli::calibrate::Args),
     /// Identify an ARX model of the linear drive from its draw-wire sensor (the draw-wire paper).
     #[command(allow_negative_numbers = true)]
-    Sysid(cli::sysid::Args),
+    Sysid(cli::RecordArgs),
     /// Ziegler–Nichols ultimate gain and period on the ARX model and on the simulated drive,
     /// and the P, PI, PD and PID gains of the paper's Table 1.
     #[command(allow_negative_numbers = true)]
-    TuneZn(cli::tune_zn::Args),
+    TuneZn(cli::RecordArgs),
     /// The paper's experiment: the default path with P and SFC, encoder and MEMS feedback.
     #[command(allow_negative_numbers = true)]
     Compare(cli::compare::Args),

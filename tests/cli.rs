@@ -131,7 +131,7 @@ fn the_same_scene_and_seed_give_byte_identical_telemetry() {
 }
 
 #[test]
-fn bad_scenes_and_overrides_are_refused_with_one_line_and_exit_2() {
+fn bad_scene_files_are_refused_with_one_line_and_exit_2() {
     let d = tmp("bad");
     let scene = |name: &str, text: &str| {
         let p = d.join(name);
@@ -176,7 +176,11 @@ fn bad_scenes_and_overrides_are_refused_with_one_line_and_exit_2() {
         &boomlab(&["run", &badurdf]),
         &["missing.urdf", "cannot read"],
     );
+}
 
+#[test]
+fn bad_overrides_are_refused_with_one_line_and_exit_2() {
+    let d = tmp("bad_sets");
     let run_set = |kv: &str| {
         boomlab(&[
             "run",

@@ -20,10 +20,10 @@ fn sweep(freqs: &[f64]) -> std::collections::BTreeMap<String, Sweep> {
 fn sweep_with(freqs: &[f64], sets: &[&str]) -> std::collections::BTreeMap<String, Sweep> {
     let opts = FreqRespOptions {
         freqs_hz: freqs.to_vec(),
-        sets: sets.iter().map(|s| s.to_string()).collect(),
         ..Default::default()
     };
-    freqresp(&valve_steps(), &opts).unwrap()
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    freqresp(&valve_steps(), &sets, &opts).unwrap()
 }
 
 /// Phase difference a − b wrapped to (−180, 180] degrees.
@@ -42,7 +42,7 @@ fn the_low_frequency_response_and_the_first_resonance_are_the_halt_experiments_m
     // input direction (within 15 %: the sweep's input is 0.1 ± 0.03 against identify's 0.25, and
     // orifice flow and friction make the gains level-dependent by about that much); the driven
     // joint's lowest resonance on a 0.2 Hz grid lies within 0.25 Hz of identify's ω_n/2π.
-    let ids = identify(&valve_steps(), &IdentifyOptions::default()).unwrap();
+    let ids = identify(&valve_steps(), &[], &IdentifyOptions::default()).unwrap();
     let fine: Vec<f64> = (0..=10).map(|k| 2.0 + 0.2 * k as f64).collect();
     let mut freqs = vec![1.0];
     freqs.extend(&fine);

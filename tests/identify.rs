@@ -10,7 +10,7 @@ use boomlab::scene::SceneSource;
 #[test]
 fn table_i_is_reproduced_within_tolerance() {
     let src = SceneSource::from_file(&common::scene_path("hiab_valve_steps.toml")).unwrap();
-    let ids = identify(&src, &IdentifyOptions::default()).unwrap();
+    let ids = identify(&src, &[], &IdentifyOptions::default()).unwrap();
     for (joint, w, _d, k) in PAPER_TABLE_I {
         let f = &ids[joint].figures;
         assert!(

@@ -76,7 +76,10 @@ fn code_only(text: &str) -> String {
                     i += 1;
                 }
             }
-        } else if c[i] == 'r' && (peek(&c, i, 1) == '"' || (peek(&c, i, 1) == '#' && !c[i.saturating_sub(1)].is_alphanumeric())) {
+        } else if c[i] == 'r'
+            && (peek(&c, i, 1) == '"'
+                || (peek(&c, i, 1) == '#' && !c[i.saturating_sub(1)].is_alphanumeric()))
+        {
             // A raw string r"…" or r#"…"#.
             let mut j = i + 1;
             let mut hashes = 0;
@@ -112,7 +115,10 @@ fn code_only(text: &str) -> String {
             }
             i += 1;
             out.push_str("\"\"");
-        } else if c[i] == '\'' && (peek(&c, i, 2) == '\'' || (peek(&c, i, 1) == '\\' && (peek(&c, i, 3) == '\'' || peek(&c, i, 1) == '\\'))) {
+        } else if c[i] == '\''
+            && (peek(&c, i, 2) == '\''
+                || (peek(&c, i, 1) == '\\' && (peek(&c, i, 3) == '\'' || peek(&c, i, 1) == '\\')))
+        {
             // A char literal 'x' or '\n' (not a lifetime).
             let mut j = i + 1;
             if c[j] == '\\' {
@@ -330,11 +336,19 @@ fn graph(tree: &Tree) -> BTreeMap<PathBuf, BTreeSet<PathBuf>> {
 }
 
 fn layer_of(file: &Path) -> usize {
-    let top = module_of(file).first().cloned().unwrap_or_else(|| "lib".into());
+    let top = module_of(file)
+        .first()
+        .cloned()
+        .unwrap_or_else(|| "lib".into());
     LAYERS
         .iter()
         .position(|l| l.contains(&top.as_str()))
-        .unwrap_or_else(|| panic!("{}: module `{top}` is in no layer of LAYERS", file.display()))
+        .unwrap_or_else(|| {
+            panic!(
+                "{}: module `{top}` is in no layer of LAYERS",
+                file.display()
+            )
+        })
 }
 
 /// Every violation: an upward import, an experiment importing another, a cycle.
@@ -344,7 +358,11 @@ fn violations(tree: &Tree) -> Vec<String> {
     for (from, tos) in &g {
         for to in tos {
             if layer_of(to) > layer_of(from) {
-                bad.push(format!("{} imports {} from a higher layer", from.display(), to.display()));
+                bad.push(format!(
+                    "{} imports {} from a higher layer",
+                    from.display(),
+                    to.display()
+                ));
             }
             let (mf, mt) = (module_of(from), module_of(to));
             let experiment = |m: &[String]| {
@@ -362,7 +380,11 @@ fn violations(tree: &Tree) -> Vec<String> {
                 && mf.get(1).is_some_and(|s| s == "toolkit")
                 && experiment(&mt)
             {
-                bad.push(format!("the toolkit's {} imports the experiment {}", from.display(), to.display()));
+                bad.push(format!(
+                    "the toolkit's {} imports the experiment {}",
+                    from.display(),
+                    to.display()
+                ));
             }
         }
     }
@@ -383,7 +405,11 @@ fn violations(tree: &Tree) -> Vec<String> {
                     let k = stack.iter().position(|s| s == m).unwrap();
                     let names: Vec<String> =
                         stack[k..].iter().map(|p| p.display().to_string()).collect();
-                    bad.push(format!("import cycle: {} -> {}", names.join(" -> "), m.display()));
+                    bad.push(format!(
+                        "import cycle: {} -> {}",
+                        names.join(" -> "),
+                        m.display()
+                    ));
                 }
                 _ => {}
             }
@@ -412,7 +438,12 @@ fn the_library_imports_only_downwards_and_has_no_cycle() {
     assert!(g.len() > 60, "only {} files", g.len());
     assert!(g.values().map(BTreeSet::len).sum::<usize>() > 150);
     let bad = violations(&tree);
-    assert!(bad.is_empty(), "{} violations:\n{}", bad.len(), bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "{} violations:\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
 }
 
 #[test]
@@ -421,8 +452,14 @@ fn a_planted_cycle_fails() {
     let mut tree = Tree::new();
     tree.insert("src/lib.rs".into(), "pub mod sim;".into());
     tree.insert("src/sim/mod.rs".into(), "mod a; mod b;".into());
-    tree.insert("src/sim/a.rs".into(), "use crate::sim::b::B;\npub struct A;".into());
-    tree.insert("src/sim/b.rs".into(), "use super::a::{self, A};\npub struct B;".into());
+    tree.insert(
+        "src/sim/a.rs".into(),
+        "use crate::sim::b::B;\npub struct A;".into(),
+    );
+    tree.insert(
+        "src/sim/b.rs".into(),
+        "use super::a::{self, A};\npub struct B;".into(),
+    );
     let bad = violations(&tree);
     assert!(bad.iter().any(|b| b.contains("import cycle")), "{bad:?}");
     // Planted in the real tree: the physics adapter reaching the simulation loop closes a
@@ -433,7 +470,8 @@ fn a_planted_cycle_fails() {
         .push_str("\nfn planted() -> Option<crate::sim::Sim> { None }\n");
     let bad = violations(&real);
     assert!(
-        bad.iter().any(|b| b.contains("import cycle")) && bad.iter().any(|b| b.contains("higher layer")),
+        bad.iter().any(|b| b.contains("import cycle"))
+            && bad.iter().any(|b| b.contains("higher layer")),
         "{bad:?}"
     );
 }
@@ -445,7 +483,10 @@ fn a_planted_upward_or_sideways_import_fails() {
         .unwrap()
         .push_str("\nuse crate::experiments::compare::CompareRow;\n");
     let bad = violations(&real);
-    assert!(bad.iter().any(|b| b.contains("imports the experiment")), "{bad:?}");
+    assert!(
+        bad.iter().any(|b| b.contains("imports the experiment")),
+        "{bad:?}"
+    );
     // Comments, strings and test modules are not imports.
     let mut clean = repo_tree();
     clean

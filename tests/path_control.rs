@@ -69,7 +69,8 @@ fn eq_14_with_the_identified_table_i_gives_the_papers_predicted_damping() {
     // identified Table I must give the same within 0.03.
     let src = boomlab::scene::SceneSource::from_file(&common::scene_path("hiab_valve_steps.toml"))
         .unwrap();
-    let ids = boomlab::experiments::toolkit::table_i::identify(&src, &Default::default()).unwrap();
+    let ids =
+        boomlab::experiments::toolkit::table_i::identify(&src, &[], &Default::default()).unwrap();
     let d = |j: &str, ka: f64| {
         let f = &ids[j].figures;
         (2.0 * f.delta_n + ka * f.k_qa_rad_s * f.omega_n_rad_s) / 2.0

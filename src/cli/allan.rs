@@ -25,14 +25,13 @@ pub struct Args {
     /// Where to write the curve (CSV: tau_s, adev).
     #[arg(long, default_value = "runs/allan.csv")]
     pub out: PathBuf,
-    /// Overrides, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub overrides: super::SetArgs,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
     let src = source(&a.scene)?;
-    let r = allan_experiment(&src, &a.sets, a.axis, a.duration, a.rate, &a.out)?;
+    let r = allan_experiment(&src, &a.overrides.sets, a.axis, a.duration, a.rate, &a.out)?;
     let unit = if a.axis == AllanAxis::Az {
         "m/s²"
     } else {

@@ -24,14 +24,13 @@ pub struct Args {
     /// What the runs write to: nothing, the rows in memory, or also a Rerun file.
     #[arg(long, value_enum, default_value = "null")]
     pub sink: BenchSink,
-    /// Overrides, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub overrides: super::SetArgs,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
     let src = source(&a.scene)?;
-    let r = bench(&src, &a.sets, a.repeat, a.sink, a.plant)?;
+    let r = bench(&src, &a.overrides.sets, a.repeat, a.sink, a.plant)?;
     if a.json {
         print_json(&r);
     } else {

@@ -27,12 +27,8 @@ pub struct Args {
     /// fitted coefficients, into this folder.
     #[arg(long, value_name = "DIR")]
     pub write_scenes: Option<PathBuf>,
-    /// Print JSON (moves, statistics, coefficients).
-    #[arg(long)]
-    pub json: bool,
-    /// Overrides of the base scene, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub common: super::JsonSets,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
@@ -51,17 +47,17 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         pressures_pa: a.pressures_mpa.iter().map(|p| p * 1e6).collect(),
         set_points_m: a.set_points_mm.iter().map(|u| u * 1e-3).collect(),
         repeats: a.repeats,
-        sets: a.sets,
+        sets: a.common.sets,
     };
     let cal = calibrate(&src, &opts)?;
-    if a.json {
+    if a.common.json {
         print_json(&cal);
     } else {
         print_calibration(&cal);
     }
     if let Some(dir) = &a.write_scenes {
         for path in write_case_scenes(dir, &src.text, &cal.coefficients)? {
-            if !a.json {
+            if !a.common.json {
                 println!("wrote {}", path.display());
             }
         }

@@ -12,9 +12,8 @@ use boomlab::Error;
 pub struct Args {
     /// A scene (.toml) or a URDF (.urdf).
     pub file: PathBuf,
-    /// Overrides, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub overrides: super::SetArgs,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
@@ -23,7 +22,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if is_urdf {
-        if let Some(k) = a.sets.first() {
+        if let Some(k) = a.overrides.sets.first() {
             return Err(Error::Input(format!(
                 "{}: --set {k}: overrides apply to scenes, not to a URDF",
                 file.display()
@@ -45,7 +44,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         );
     } else {
         let src = SceneSource::from_file(file)?;
-        let (scene, model) = scene::load(&src, &a.sets)?;
+        let (scene, model) = scene::load(&src, &a.overrides.sets)?;
         let sim = Sim::new(&scene, model)?;
         println!(
             "{}: ok: scene `{}`, {} s at {} Hz control / {} Hz physics, actuators: {}",

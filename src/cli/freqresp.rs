@@ -24,9 +24,8 @@ pub struct Args {
     /// Constant input under the sine, which keeps the cylinder sliding (normalised).
     #[arg(long, default_value_t = 0.1)]
     pub bias: f64,
-    /// Overrides, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub overrides: super::SetArgs,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
@@ -34,13 +33,12 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
     let mut opts = FreqRespOptions {
         amplitude: a.amplitude,
         bias: a.bias,
-        sets: a.sets,
         ..Default::default()
     };
     if !a.freqs.is_empty() {
         opts.freqs_hz = a.freqs;
     }
-    let sweeps = freqresp(&src, &opts)?;
+    let sweeps = freqresp(&src, &a.overrides.sets, &opts)?;
     if a.json {
         print_json(&sweeps);
         return Ok(ExitCode::SUCCESS);

@@ -18,19 +18,17 @@ pub struct Args {
     /// Magnitude of the open-loop valve input.
     #[arg(long, default_value_t = 0.25)]
     pub input: f64,
-    /// Overrides, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub overrides: super::SetArgs,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
     let src = source_or(&a.scene, "hiab_valve_steps.toml")?;
     let opts = IdentifyOptions {
         input: a.input,
-        sets: a.sets,
         ..Default::default()
     };
-    let rows = identify(&src, &opts)?;
+    let rows = identify(&src, &a.overrides.sets, &opts)?;
     if a.json {
         print_json(&figures_json(&rows));
         return Ok(ExitCode::SUCCESS);

@@ -34,6 +34,36 @@ pub fn source(scene: &Option<PathBuf>) -> Result<SceneSource, Error> {
     }
 }
 
+/// `--set KEY=VALUE`, as every command but `compare --envelope` takes it.
+#[derive(clap::Args)]
+pub struct SetArgs {
+    /// Override a field of the scene by its dotted path (read as TOML), e.g.
+    /// hydraulics.supply_pressure_pa=15e6; repeat for several.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// `--json` and `--set`, as the experiments take them.
+#[derive(clap::Args)]
+pub struct JsonSets {
+    /// Print the result as JSON (its fields are in the README).
+    #[arg(long)]
+    pub json: bool,
+    /// Override a field of the scene by its dotted path (read as TOML), e.g.
+    /// hydraulics.supply_pressure_pa=15e6; repeat for several.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// The arguments of the draw-wire commands (`sysid`, `tune-zn`).
+#[derive(clap::Args)]
+pub struct RecordArgs {
+    /// Record scene [default: the built-in scenes/linear_wire_sysid.toml].
+    pub scene: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: JsonSets,
+}
+
 /// Pretty JSON on stdout.
 pub fn print_json(v: &impl serde::Serialize) {
     println!("{}", serde_json::to_string_pretty(v).expect("json"));

@@ -1,30 +1,17 @@
 //! `boomlab sysid`.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use boomlab::experiments::sysid::{identification_json, sysid};
 use boomlab::experiments::toolkit::wire::Identification;
 use boomlab::Error;
 
-use super::{print_json, source_or};
+use super::{print_json, source_or, RecordArgs};
 
-#[derive(clap::Args)]
-pub struct Args {
-    /// Record scene [default: the built-in scenes/linear_wire_sysid.toml].
-    pub scene: Option<PathBuf>,
-    /// Print JSON: {"fit_percent", "a", "b", "nk", ...}.
-    #[arg(long)]
-    pub json: bool,
-    /// Overrides of the scene, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
-}
-
-pub fn run(a: Args) -> Result<ExitCode, Error> {
+pub fn run(a: RecordArgs) -> Result<ExitCode, Error> {
     let src = source_or(&a.scene, "linear_wire_sysid.toml")?;
-    let id = sysid(&src, &a.sets)?;
-    if a.json {
+    let id = sysid(&src, &a.common.sets)?;
+    if a.common.json {
         print_json(&identification_json(&id));
     } else {
         print_identification(&id);

@@ -12,12 +12,8 @@ use super::{print_json, source_or};
 pub struct Args {
     /// Base scene (machine, hydraulics, sensors) [default: scenes/hiab_path_p_encoder.toml].
     pub scene: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
-    /// Overrides of the base scene, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub common: super::JsonSets,
     /// Write the result as the `tuned` preset (scenes/presets/tuned_gains.toml; rebuild to embed it).
     #[arg(long)]
     pub write: Option<PathBuf>,
@@ -29,8 +25,8 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
     if let Some(path) = &a.write {
         check_preset_path(path)?;
     }
-    let t = tune(&src, &a.sets)?;
-    if a.json {
+    let t = tune(&src, &a.common.sets)?;
+    if a.common.json {
         print_json(&t);
     } else {
         println!(
@@ -58,7 +54,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
     // The table is out before the file is written, so a failed write loses nothing.
     if let Some(path) = &a.write {
         write_preset(path, &t)?;
-        if a.json {
+        if a.common.json {
             eprintln!("wrote {}", path.display());
         } else {
             println!("wrote {}", path.display());

@@ -1,29 +1,16 @@
 //! `boomlab tune-zn`.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use boomlab::experiments::tune_zn::{paper_adjustment, pid_row, tune_zn};
 use boomlab::Error;
 
-use super::{print_json, source_or};
+use super::{print_json, source_or, RecordArgs};
 
-#[derive(clap::Args)]
-pub struct Args {
-    /// Record scene [default: the built-in scenes/linear_wire_sysid.toml].
-    pub scene: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
-    /// Overrides of the scene, as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
-}
-
-pub fn run(a: Args) -> Result<ExitCode, Error> {
+pub fn run(a: RecordArgs) -> Result<ExitCode, Error> {
     let src = source_or(&a.scene, "linear_wire_sysid.toml")?;
-    let r = tune_zn(&src, &a.sets)?;
-    if a.json {
+    let r = tune_zn(&src, &a.common.sets)?;
+    if a.common.json {
         print_json(&serde_json::to_value(&r).expect("json"));
         return Ok(ExitCode::SUCCESS);
     }

@@ -243,6 +243,7 @@ pub fn compare_experiment(
 ) -> Result<CompareReport> {
     let ids = table_i::identify(
         &SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
+        &[],
         &Default::default(),
     )?;
     let table_i: Vec<JointFigures> = ["lift", "tilt"]

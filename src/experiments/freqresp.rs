@@ -23,7 +23,7 @@ use serde::Serialize;
 
 use crate::control::joint_model::{model_response, PAPER_TABLE_I};
 use crate::error::{Error, Result};
-use crate::experiments::toolkit::open_loop::{open_loop_recording, open_loop_scene};
+use crate::experiments::toolkit::open_loop::{open_loop_machine, open_loop_recording};
 use crate::numerics::phasor::{phasor, whole_periods};
 use crate::numerics::signal::Signal;
 use crate::scene::SceneSource;
@@ -59,8 +59,6 @@ pub struct FreqRespOptions {
     pub amplitude: f64,
     /// Magnitude of the constant input under it (normalised; its sign is chosen per joint).
     pub bias: f64,
-    /// Overrides applied to the base scene.
-    pub sets: Vec<String>,
 }
 
 impl Default for FreqRespOptions {
@@ -69,7 +67,6 @@ impl Default for FreqRespOptions {
             freqs_hz: DEFAULT_FREQS_HZ.to_vec(),
             amplitude: 0.03,
             bias: 0.1,
-            sets: Vec::new(),
         }
     }
 }
@@ -122,9 +119,12 @@ impl Sweep {
 }
 
 /// Runs the sweep for every actuated joint of the scene's machine.
-pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap<String, Sweep>> {
-    let (scene, model) = open_loop_scene(source, &opts.sets)?;
-    scene.require_hydraulics(source, "freqresp")?;
+pub fn freqresp(
+    source: &SceneSource,
+    sets: &[String],
+    opts: &FreqRespOptions,
+) -> Result<BTreeMap<String, Sweep>> {
+    let (scene, model, joints) = open_loop_machine(source, sets, "freqresp")?;
     let bad = |msg: String| Err(Error::Input(format!("freqresp: {msg}")));
     if !(opts.amplitude > 0.0 && opts.bias >= 0.0 && opts.amplitude + opts.bias <= 1.0) {
         return bad(format!(
@@ -164,14 +164,6 @@ pub fn freqresp(source: &SceneSource, opts: &FreqRespOptions) -> Result<BTreeMap
     let mut freqs = opts.freqs_hz.clone();
     freqs.sort_by(f64::total_cmp);
     freqs.dedup();
-    let joints: Vec<String> = scene
-        .actuators_resolved(&model)
-        .into_iter()
-        .map(|a| a.0)
-        .collect();
-    if joints.is_empty() {
-        return bad("the machine has no actuated joint".into());
-    }
     let q0 = scene.initial_positions(&model);
     let at_start = Sim::new(&scene, model.clone())?;
     let mut out = BTreeMap::new();

@@ -20,8 +20,12 @@ pub struct IdentifyRow {
 }
 
 /// Identifies every actuated joint of the scene's machine, beside the paper's Table I.
-pub fn identify(source: &SceneSource, opts: &IdentifyOptions) -> Result<Vec<IdentifyRow>> {
-    let ids = table_i::identify(source, opts)?;
+pub fn identify(
+    source: &SceneSource,
+    sets: &[String],
+    opts: &IdentifyOptions,
+) -> Result<Vec<IdentifyRow>> {
+    let ids = table_i::identify(source, sets, opts)?;
     Ok(ids
         .into_iter()
         .map(|(joint, id)| IdentifyRow {

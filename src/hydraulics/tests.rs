@@ -110,7 +110,7 @@ fn spool_small_signal_bandwidth_is_100_hz() {
     let mut last = 0.0;
     while t < 0.2 {
         let u = 0.05 * (2.0 * std::f64::consts::PI * f * t).sin();
-        a.step(&mut s, u, 1.2, 0.0, dt, 1);
+        a.step_at(&mut s, u, 1.2, 0.0, dt, 1, 0.0);
         t += dt;
         if t > 0.1 {
             peak = peak.max(s.spool.abs());
@@ -142,7 +142,7 @@ fn spool_slew_limit_bounds_the_large_signal_rate() {
     let mut last = 0.0;
     let mut reached = None;
     while t < 0.1 {
-        a.step(&mut s, 1.0, 1.2, 0.0, dt, 1);
+        a.step_at(&mut s, 1.0, 1.2, 0.0, dt, 1, 0.0);
         t += dt;
         assert!(
             (s.spool - last) / dt <= slew * (1.0 + 1e-9),
@@ -183,7 +183,7 @@ fn drive(
         let t = k as f64 * dt;
         let u = 0.005 * (2.0 * std::f64::consts::PI * 0.5 * t).sin();
         let (l0, l1) = (len(t), len(t + dt));
-        a.step(&mut s, u, l0, (l1 - l0) / dt, dt, substeps);
+        a.step_at(&mut s, u, l0, (l1 - l0) / dt, dt, substeps, 0.0);
         out.push((l1, s.pa_pa, s.pb_pa));
     }
     (out, s)
@@ -283,7 +283,7 @@ fn relief_valve_bounds_the_pressure_of_a_pushed_closed_cylinder() {
     let dt = 1e-3;
     let mut len = 1.4;
     for _ in 0..2000 {
-        a.step(&mut s, 0.0, len, v, dt, 4);
+        a.step_at(&mut s, 0.0, len, v, dt, 4, 0.0);
         len += v * dt;
     }
     let expect = a.supply.relief_pressure_pa + a.area_a_m2 * -v / a.supply.relief_gain_m3_s_pa;
@@ -308,7 +308,7 @@ fn pressures_never_fall_below_the_cavitation_floor() {
     let mut len = 1.1;
     let mut min_seen = f64::INFINITY;
     for _ in 0..1000 {
-        a.step(&mut s, 0.0, len, v, dt, 4);
+        a.step_at(&mut s, 0.0, len, v, dt, 4, 0.0);
         len += v * dt;
         min_seen = min_seen.min(s.pa_pa);
     }

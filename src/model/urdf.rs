@@ -236,103 +236,11 @@ impl MassAcc {
 }
 
 fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, String> {
-    // Names.
-    let mut link_ix: HashMap<&str, usize> = HashMap::new();
-    for (i, l) in robot.links.iter().enumerate() {
-        if link_ix.insert(l.name.as_str(), i).is_some() {
-            return Err(format!("link `{}` is defined twice", l.name));
-        }
-    }
-    if robot.links.is_empty() {
-        return Err("the robot has no links".into());
-    }
-    let mut joint_names: HashMap<&str, ()> = HashMap::new();
-    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
-    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
-    for (ji, j) in robot.joints.iter().enumerate() {
-        let name = &j.name;
-        if joint_names.insert(name.as_str(), ()).is_some() {
-            return Err(format!("joint `{name}` is defined twice"));
-        }
-        let p = *link_ix.get(j.parent.link.as_str()).ok_or_else(|| {
-            format!(
-                "joint `{name}`: parent link `{}` does not exist",
-                j.parent.link
-            )
-        })?;
-        let c = *link_ix.get(j.child.link.as_str()).ok_or_else(|| {
-            format!(
-                "joint `{name}`: child link `{}` does not exist",
-                j.child.link
-            )
-        })?;
-        if p == c {
-            return Err(format!(
-                "joint `{name}`: link `{}` is its own parent (a cycle)",
-                j.parent.link
-            ));
-        }
-        if let Some(other) = parent_joint[c] {
-            return Err(format!(
-                "joint `{name}`: link `{}` already has parent joint `{}` (a link has one parent; a loop is not a tree)",
-                j.child.link, robot.joints[other].name
-            ));
-        }
-        parent_joint[c] = Some(ji);
-        children[p].push(ji);
-        if !finite3(&j.origin.xyz) || !finite3(&j.origin.rpy) {
-            return Err(format!("joint `{name}`: origin has a non-finite value"));
-        }
-        use urdf_rs::JointType as T;
-        match j.joint_type {
-            T::Fixed => {}
-            T::Revolute | T::Continuous | T::Prismatic => {
-                let a = vec3(&j.axis.xyz);
-                if !finite3(&j.axis.xyz) || a.norm() < 1e-9 {
-                    return Err(format!("joint `{name}`: axis {:?} is zero or not finite", j.axis.xyz.0));
-                }
-                if let Some(d) = &j.dynamics {
-                    if !(d.damping.is_finite() && d.damping >= 0.0) {
-                        return Err(format!("joint `{name}`: dynamics damping must be finite and not negative, got {}", d.damping));
-                    }
-                }
-                if j.joint_type != T::Continuous {
-                    let (lo, hi) = (j.limit.lower, j.limit.upper);
-                    if !lo.is_finite() || !hi.is_finite() {
-                        return Err(format!("joint `{name}`: limits must be finite, got {lo}..{hi}"));
-                    }
-                    if lo > hi {
-                        return Err(format!("joint `{name}`: lower limit {lo} is above upper limit {hi}"));
-                    }
-                    if lo == 0.0 && hi == 0.0 {
-                        return Err(format!(
-                            "joint `{name}`: a {:?} joint needs a <limit> with lower < upper",
-                            j.joint_type
-                        ));
-                    }
-                }
-            }
-            ref other => {
-                return Err(format!(
-                    "joint `{name}`: type {other:?} is not supported (revolute, continuous, prismatic, fixed)"
-                ))
-            }
-        }
-    }
-    let roots: Vec<usize> = (0..robot.links.len())
-        .filter(|&i| parent_joint[i].is_none())
-        .collect();
-    let root = match roots.as_slice() {
-        [r] => *r,
-        [] => return Err("every link has a parent: the joints form a cycle".into()),
-        many => {
-            let names: Vec<&str> = many.iter().map(|&i| robot.links[i].name.as_str()).collect();
-            return Err(format!(
-                "more than one root link ({}): the links must form one tree",
-                names.join(", ")
-            ));
-        }
-    };
+    let LinkTree {
+        link_ix,
+        children,
+        root,
+    } = link_tree(robot)?;
 
     // Walk the tree breadth first from the root (parents before children, URDF order among
     // siblings), lumping links on fixed joints into their parent's body.
@@ -460,6 +368,128 @@ fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, String> 
         joints,
         frames,
     ))
+}
+
+/// The links of a URDF as one tree: each link's index by name, each link's child joints (URDF
+/// order) and the root link.
+struct LinkTree<'a> {
+    link_ix: HashMap<&'a str, usize>,
+    children: Vec<Vec<usize>>,
+    root: usize,
+}
+
+/// Checks names, parents and joints and finds the root; the message names the link or joint.
+fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, String> {
+    // Names.
+    let mut link_ix: HashMap<&str, usize> = HashMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        if link_ix.insert(l.name.as_str(), i).is_some() {
+            return Err(format!("link `{}` is defined twice", l.name));
+        }
+    }
+    if robot.links.is_empty() {
+        return Err("the robot has no links".into());
+    }
+    let mut joint_names: HashMap<&str, ()> = HashMap::new();
+    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+    for (ji, j) in robot.joints.iter().enumerate() {
+        let name = &j.name;
+        if joint_names.insert(name.as_str(), ()).is_some() {
+            return Err(format!("joint `{name}` is defined twice"));
+        }
+        let p = *link_ix.get(j.parent.link.as_str()).ok_or_else(|| {
+            format!(
+                "joint `{name}`: parent link `{}` does not exist",
+                j.parent.link
+            )
+        })?;
+        let c = *link_ix.get(j.child.link.as_str()).ok_or_else(|| {
+            format!(
+                "joint `{name}`: child link `{}` does not exist",
+                j.child.link
+            )
+        })?;
+        if p == c {
+            return Err(format!(
+                "joint `{name}`: link `{}` is its own parent (a cycle)",
+                j.parent.link
+            ));
+        }
+        if let Some(other) = parent_joint[c] {
+            return Err(format!(
+                "joint `{name}`: link `{}` already has parent joint `{}` (a link has one parent; a loop is not a tree)",
+                j.child.link, robot.joints[other].name
+            ));
+        }
+        parent_joint[c] = Some(ji);
+        children[p].push(ji);
+        check_joint(j)?;
+    }
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&i| parent_joint[i].is_none())
+        .collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] => return Err("every link has a parent: the joints form a cycle".into()),
+        many => {
+            let names: Vec<&str> = many.iter().map(|&i| robot.links[i].name.as_str()).collect();
+            return Err(format!(
+                "more than one root link ({}): the links must form one tree",
+                names.join(", ")
+            ));
+        }
+    };
+
+    Ok(LinkTree {
+        link_ix,
+        children,
+        root,
+    })
+}
+
+/// Checks one joint's origin, axis, damping and limits.
+fn check_joint(j: &urdf_rs::Joint) -> std::result::Result<(), String> {
+    let name = &j.name;
+    if !finite3(&j.origin.xyz) || !finite3(&j.origin.rpy) {
+        return Err(format!("joint `{name}`: origin has a non-finite value"));
+    }
+    use urdf_rs::JointType as T;
+    match j.joint_type {
+        T::Fixed => {}
+        T::Revolute | T::Continuous | T::Prismatic => {
+            let a = vec3(&j.axis.xyz);
+            if !finite3(&j.axis.xyz) || a.norm() < 1e-9 {
+                return Err(format!("joint `{name}`: axis {:?} is zero or not finite", j.axis.xyz.0));
+            }
+            if let Some(d) = &j.dynamics {
+                if !(d.damping.is_finite() && d.damping >= 0.0) {
+                    return Err(format!("joint `{name}`: dynamics damping must be finite and not negative, got {}", d.damping));
+                }
+            }
+            if j.joint_type != T::Continuous {
+                let (lo, hi) = (j.limit.lower, j.limit.upper);
+                if !lo.is_finite() || !hi.is_finite() {
+                    return Err(format!("joint `{name}`: limits must be finite, got {lo}..{hi}"));
+                }
+                if lo > hi {
+                    return Err(format!("joint `{name}`: lower limit {lo} is above upper limit {hi}"));
+                }
+                if lo == 0.0 && hi == 0.0 {
+                    return Err(format!(
+                        "joint `{name}`: a {:?} joint needs a <limit> with lower < upper",
+                        j.joint_type
+                    ));
+                }
+            }
+        }
+        ref other => {
+            return Err(format!(
+                "joint `{name}`: type {other:?} is not supported (revolute, continuous, prismatic, fixed)"
+            ))
+        }
+    }
+    Ok(())
 }
 
 /// The URDF files shipped with boomlab, embedded so that the default scene runs anywhere.

@@ -79,39 +79,14 @@ impl Signal {
         }
     }
 
-    /// The signal's numbers by key, for validation (`duration_s` 0 when open-ended).
-    pub fn numbers(&self) -> Vec<(&'static str, f64)> {
-        match *self {
-            Signal::Constant { value } => vec![("value", value)],
-            Signal::Step {
-                t_s,
-                value,
-                duration_s,
-            } => {
-                vec![
-                    ("t_s", t_s),
-                    ("value", value),
-                    ("duration_s", duration_s.unwrap_or(0.0)),
-                ]
-            }
-            Signal::Ramp {
-                t_s,
-                duration_s,
-                value,
-            } => vec![("t_s", t_s), ("duration_s", duration_s), ("value", value)],
-            Signal::Sine {
-                amplitude,
-                freq_hz,
-                phase_rad,
-                t_s,
-                duration_s,
-            } => vec![
-                ("amplitude", amplitude),
-                ("freq_hz", freq_hz),
-                ("phase_rad", phase_rad),
-                ("t_s", t_s),
-                ("duration_s", duration_s.unwrap_or(0.0)),
-            ],
+    /// The signal's numbers by key, for validation (an open-ended `duration_s` is absent).
+    pub fn numbers(&self) -> Vec<(String, f64)> {
+        match toml::Value::try_from(self) {
+            Ok(toml::Value::Table(t)) => t
+                .into_iter()
+                .filter_map(|(k, v)| v.as_float().map(|f| (k, f)))
+                .collect(),
+            _ => Vec::new(),
         }
     }
 }

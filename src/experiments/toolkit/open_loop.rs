@@ -44,3 +44,25 @@ pub fn open_loop_recording(
     })?;
     Ok(rec)
 }
+
+/// [`open_loop_scene`] for an experiment through the valves (`command` names it in errors):
+/// refused with the hydraulics off or without an actuated joint; returns the actuated joints.
+pub fn open_loop_machine(
+    source: &SceneSource,
+    sets: &[String],
+    command: &str,
+) -> Result<(Scene, MachineModel, Vec<String>)> {
+    let (scene, model) = open_loop_scene(source, sets)?;
+    scene.require_hydraulics(source, command)?;
+    let joints: Vec<String> = scene
+        .actuators_resolved(&model)
+        .into_iter()
+        .map(|a| a.0)
+        .collect();
+    if joints.is_empty() {
+        return Err(Error::Input(format!(
+            "{command}: the machine has no actuated joint"
+        )));
+    }
+    Ok((scene, model, joints))
+}

@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 
 use crate::control::joint_model::JointFigures;
 use crate::error::{Error, Result};
-use crate::experiments::toolkit::open_loop::{open_loop_recording, open_loop_scene};
+use crate::experiments::toolkit::open_loop::{open_loop_machine, open_loop_recording};
 use crate::model::MachineModel;
 use crate::numerics::pencil::pencil_modes;
 use crate::numerics::signal::Signal;
@@ -29,8 +29,6 @@ pub struct IdentifyOptions {
     pub input: f64,
     /// Time the valve stays open before the halt (s).
     pub open_s: f64,
-    /// Overrides applied to the base scene.
-    pub sets: Vec<String>,
 }
 
 impl Default for IdentifyOptions {
@@ -38,7 +36,6 @@ impl Default for IdentifyOptions {
         IdentifyOptions {
             input: 0.25,
             open_s: 0.9,
-            sets: Vec::new(),
         }
     }
 }
@@ -113,20 +110,10 @@ fn experiment(
 /// Identifies every actuated joint of the scene's machine.
 pub fn identify(
     source: &SceneSource,
+    sets: &[String],
     opts: &IdentifyOptions,
 ) -> Result<BTreeMap<String, JointIdentification>> {
-    let (scene, model) = open_loop_scene(source, &opts.sets)?;
-    scene.require_hydraulics(source, "identify")?;
-    let joints: Vec<String> = scene
-        .actuators_resolved(&model)
-        .into_iter()
-        .map(|a| a.0)
-        .collect();
-    if joints.is_empty() {
-        return Err(Error::Input(
-            "identify: the machine has no actuated joint".into(),
-        ));
-    }
+    let (scene, model, joints) = open_loop_machine(source, sets, "identify")?;
     if !(opts.input > 0.0 && opts.input <= 1.0) {
         return Err(Error::Input(format!(
             "identify: --input {} must be in (0, 1]",

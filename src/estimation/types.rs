@@ -1,0 +1,101 @@
+//! What every estimator shares: its output, its input, the trait, the names a scene may use
+//! and the scene's `[estimation]` table.
+
+use serde::{Deserialize, Serialize};
+
+use crate::sensors::SensorSuite;
+
+/// Estimated joint position, rate and acceleration (rad, rad/s, rad/s²).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointEstimate {
+    pub q: f64,
+    pub qd: f64,
+    pub qdd: f64,
+}
+
+/// What an estimator sees each control tick.
+pub struct EstimatorInput<'a> {
+    pub dt: f64,
+    pub t: f64,
+    pub sensors: Option<&'a SensorSuite>,
+    pub q_true: &'a [f64],
+    pub qd_true: &'a [f64],
+    pub qdd_true: &'a [f64],
+}
+
+/// A joint-state estimator.
+pub trait Estimator {
+    fn name(&self) -> &'static str;
+    /// Updates the estimate of every joint from this tick's input.
+    fn update(&mut self, input: &EstimatorInput, out: &mut [JointEstimate]);
+}
+
+/// The estimator names a scene may use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EstimatorKind {
+    Mems,
+    MemsKf,
+    Encoder,
+    Truth,
+}
+
+impl EstimatorKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EstimatorKind::Mems => "mems",
+            EstimatorKind::MemsKf => "mems_kf",
+            EstimatorKind::Encoder => "encoder",
+            EstimatorKind::Truth => "truth",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EstimationScene {
+    /// Estimators to run (their estimates go to telemetry as `J_*_est_<name>`). Default: all
+    /// four where the scene has MEMS chips, else `encoder` and `truth`.
+    pub estimators: Option<Vec<EstimatorKind>>,
+    /// The one whose estimate is fed back (`J_*_fb`).
+    pub feedback: EstimatorKind,
+    /// GMA filter weight on the fed-back acceleration, eq. (19) (paper: 0.04).
+    pub gma_gamma: f64,
+    /// Dead zone on the fed-back acceleration (rad/s²; paper: ±0.2).
+    pub dead_zone_rad_s2: f64,
+    /// Complementary filter time constant of the `mems` inclination (s).
+    pub complementary_tau_s: f64,
+    /// Standstill time at the start over which gyro biases and the initial inclinations are
+    /// averaged (s).
+    pub bias_calibration_s: f64,
+    /// Predict the MEMS estimates forward over the sensors' known delay (the gyro's anti-alias
+    /// group delay plus the transport latency): q += q̇ τ + q̈ τ²/2, q̇ += q̈ τ.
+    pub lag_compensation: bool,
+}
+
+impl Default for EstimationScene {
+    fn default() -> Self {
+        EstimationScene {
+            estimators: None,
+            feedback: EstimatorKind::Truth,
+            gma_gamma: 0.04,
+            dead_zone_rad_s2: 0.2,
+            complementary_tau_s: 2.0,
+            bias_calibration_s: 0.4,
+            lag_compensation: true,
+        }
+    }
+}
+
+impl EstimationScene {
+    /// The estimators after defaults, given whether the scene has MEMS chips and any sensors.
+    pub fn resolved(&self, has_chips: bool, has_sensors: bool) -> Vec<EstimatorKind> {
+        use EstimatorKind::*;
+        match &self.estimators {
+            Some(list) => list.clone(),
+            None if has_chips => vec![Mems, MemsKf, Encoder, Truth],
+            None if has_sensors => vec![Encoder, Truth],
+            None => vec![Truth],
+        }
+    }
+}

@@ -1,0 +1,256 @@
+//! The circuit's parameters: supply, fluid, valve, friction, cushions and cylinder, as a scene
+//! gives them (SI units; defaults from the HIAB paper's Sect. III and the data sheets cited at
+//! each field).
+
+use serde::{Deserialize, Serialize};
+
+/// 1 l/min in m³/s.
+pub const LPM: f64 = 1.0e-3 / 60.0;
+
+/// Supply and tank (gauge pressures, Pa).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SupplyParams {
+    /// Constant supply pressure (Pa). Paper, Sect. III: 19.0 MPa.
+    pub supply_pressure_pa: f64,
+    /// Tank (return) pressure (Pa). REFERENCE §7 set A: 0.59 MPa (§5 uses 1 MPa).
+    pub tank_pressure_pa: f64,
+    /// Cylinder-port relief setting (Pa): a plausible 2 MPa above supply, not from the paper.
+    pub relief_pressure_pa: f64,
+    /// Relief valve flow gain above its setting (m³/s per Pa): 100 l/min at 1 MPa over.
+    pub relief_gain_m3_s_pa: f64,
+    /// Cavitation floor (Pa, gauge): pressures are not allowed below it.
+    pub min_pressure_pa: f64,
+    /// Pump ripple amplitude as a fraction of the supply pressure (0 = none).
+    pub ripple_fraction: f64,
+    /// Ripple frequency (Hz): pistons × shaft speed.
+    pub ripple_hz: f64,
+}
+
+impl SupplyParams {
+    /// The supply pressure at time t (Pa): constant plus the piston pump's ripple.
+    pub fn supply_at(&self, t_s: f64) -> f64 {
+        if self.ripple_fraction == 0.0 {
+            return self.supply_pressure_pa;
+        }
+        self.supply_pressure_pa
+            * (1.0 + self.ripple_fraction * (std::f64::consts::TAU * self.ripple_hz * t_s).sin())
+    }
+}
+
+impl Default for SupplyParams {
+    fn default() -> Self {
+        SupplyParams {
+            supply_pressure_pa: 19.0e6,
+            tank_pressure_pa: 0.59e6,
+            relief_pressure_pa: 21.0e6,
+            relief_gain_m3_s_pa: 100.0 * LPM / 1.0e6,
+            min_pressure_pa: 0.0,
+            ripple_fraction: 0.0,
+            ripple_hz: 225.0,
+        }
+    }
+}
+
+/// Oil properties.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FluidParams {
+    /// Effective bulk modulus of oil, hoses and cylinder at high pressure (Pa).
+    /// REFERENCE §5: 800 MPa (HIAB XS 031 model); §7 sets 0.765 and 1.13 GPa. Calibrated to
+    /// 0.9 GPa so that the halt test gives the paper's ω_n ≈ 18 rad/s (see `identify`).
+    pub bulk_modulus_pa: f64,
+    /// Pressure scale over which entrained air softens the oil near p_min (Pa); 0 = constant β.
+    pub air_knee_pa: f64,
+    /// β(p_min) / β_0: the softest the oil gets at the cavitation floor.
+    pub min_bulk_fraction: f64,
+}
+
+impl Default for FluidParams {
+    fn default() -> Self {
+        FluidParams {
+            bulk_modulus_pa: 0.9e9,
+            air_knee_pa: 0.5e6,
+            min_bulk_fraction: 0.1,
+        }
+    }
+}
+
+impl FluidParams {
+    /// Effective bulk modulus at gauge pressure p (Pa).
+    pub fn bulk_modulus(&self, p_pa: f64, min_pressure_pa: f64) -> f64 {
+        if self.air_knee_pa <= 0.0 {
+            return self.bulk_modulus_pa;
+        }
+        let r = (p_pa - min_pressure_pa).max(0.0) / self.air_knee_pa;
+        let r2 = r * r;
+        self.bulk_modulus_pa * (1.0 - (1.0 - self.min_bulk_fraction) / (1.0 + r2))
+    }
+}
+
+/// Servo valve.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ValveParams {
+    /// Nominal flow per control notch at full spool (m³/s). Paper Sect. III: 100 l/min.
+    pub nominal_flow_m3_s: f64,
+    /// Pressure drop per notch at which the nominal flow is rated (Pa). Paper: 3.5 MPa.
+    pub nominal_dp_pa: f64,
+    /// Small-signal spool bandwidth (Hz). Paper Sect. III: 100 Hz for a ±5 % input.
+    pub bandwidth_hz: f64,
+    /// Spool damping ratio. REFERENCE §5: 0.707.
+    pub damping: f64,
+    /// Spool slew limit (normalised stroke per second): full stroke in 20 ms, in the range of
+    /// NG10 servo-solenoid valves; well above the 31/s that ±5 % at 100 Hz needs.
+    pub slew_rate_per_s: f64,
+    /// Laminar transition pressure drop (Pa). REFERENCE §5 (Chrono): 2 bar.
+    pub laminar_dp_pa: f64,
+}
+
+impl Default for ValveParams {
+    fn default() -> Self {
+        ValveParams {
+            nominal_flow_m3_s: 100.0 * LPM,
+            nominal_dp_pa: 3.5e6,
+            bandwidth_hz: 100.0,
+            damping: 0.707,
+            slew_rate_per_s: 50.0,
+            laminar_dp_pa: 2.0e5,
+        }
+    }
+}
+
+/// Seal friction of the cylinder.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrictionParams {
+    /// Coulomb (sliding) friction (N). REFERENCE §5: 4000 N; §7 set A 2.25–3.3 kN. Calibrated
+    /// to 2000 N so that the halt test gives the paper's δ_n ≈ 0.05 (Coulomb friction is what
+    /// damps the halt oscillation; see `identify`).
+    pub coulomb_n: f64,
+    /// Breakaway (static) friction at the Stribeck peak (N), ≥ coulomb_n. Kept within
+    /// 0.86 (F_S − F_C)/v_S < viscous, so the Stribeck dip never makes the net damping negative.
+    pub static_n: f64,
+    /// Stribeck velocity (m/s): how fast friction falls from static to Coulomb.
+    pub stribeck_velocity_m_s: f64,
+    /// Viscous friction (N s/m). REFERENCE §5: 3000 N s/m.
+    pub viscous_n_s_m: f64,
+    /// Velocity of the tanh smoothing through zero (m/s). REFERENCE §7: ≈ 7–8 mm/s, the most
+    /// sensitive parameter (F_C / v_t acts as a large damper near rest).
+    pub smoothing_velocity_m_s: f64,
+}
+
+impl Default for FrictionParams {
+    fn default() -> Self {
+        FrictionParams {
+            coulomb_n: 2000.0,
+            static_n: 2150.0,
+            stribeck_velocity_m_s: 0.05,
+            viscous_n_s_m: 3000.0,
+            smoothing_velocity_m_s: 0.0075,
+        }
+    }
+}
+
+impl FrictionParams {
+    /// Friction force opposing motion at velocity v (N, same sign as v).
+    pub fn force(&self, v_m_s: f64) -> f64 {
+        let s = (v_m_s / self.stribeck_velocity_m_s).powi(2);
+        let level = self.coulomb_n + (self.static_n - self.coulomb_n) * (-s).exp();
+        level * (v_m_s / self.smoothing_velocity_m_s).tanh() + self.viscous_n_s_m * v_m_s
+    }
+}
+
+impl FrictionParams {
+    /// [`FrictionParams::force`] and [`FrictionParams::slope`] at one velocity, sharing their
+    /// exponential and tanh (bit-identical to the two calls).
+    pub fn force_and_slope(&self, v_m_s: f64) -> (f64, f64) {
+        let x = v_m_s / self.stribeck_velocity_m_s;
+        let e = (-x * x).exp();
+        let level = self.coulomb_n + (self.static_n - self.coulomb_n) * e;
+        let dlevel = (self.static_n - self.coulomb_n) * e * (-2.0 * x / self.stribeck_velocity_m_s);
+        let th = (v_m_s / self.smoothing_velocity_m_s).tanh();
+        (
+            level * th + self.viscous_n_s_m * v_m_s,
+            dlevel * th
+                + level * (1.0 - th * th) / self.smoothing_velocity_m_s
+                + self.viscous_n_s_m,
+        )
+    }
+
+    /// dF/dv of [`FrictionParams::force`] (N s/m).
+    pub fn slope(&self, v_m_s: f64) -> f64 {
+        let x = v_m_s / self.stribeck_velocity_m_s;
+        let e = (-x * x).exp();
+        let level = self.coulomb_n + (self.static_n - self.coulomb_n) * e;
+        let dlevel = (self.static_n - self.coulomb_n) * e * (-2.0 * x / self.stribeck_velocity_m_s);
+        let th = (v_m_s / self.smoothing_velocity_m_s).tanh();
+        dlevel * th + level * (1.0 - th * th) / self.smoothing_velocity_m_s + self.viscous_n_s_m
+    }
+}
+
+/// End-of-stroke cushions and stops.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CushionParams {
+    /// Length of the cushion zone at each end (m): plausible 25 mm.
+    pub length_m: f64,
+    /// Cushion damping reached at the very end when moving into it (N s/m): plausible.
+    pub damping_n_s_m: f64,
+    /// Stiffness of the mechanical stop beyond the stroke (N/m). REFERENCE §5: 1e7 N/m.
+    pub stop_stiffness_n_m: f64,
+    /// Damping of the mechanical stop (N s/m). REFERENCE §5: 5e3 N s/m.
+    pub stop_damping_n_s_m: f64,
+}
+
+impl Default for CushionParams {
+    fn default() -> Self {
+        CushionParams {
+            length_m: 0.025,
+            damping_n_s_m: 2.0e5,
+            stop_stiffness_n_m: 1.0e7,
+            stop_damping_n_s_m: 5.0e3,
+        }
+    }
+}
+
+/// One cylinder with its valve.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CylinderParams {
+    /// Piston (bore) diameter (m). Paper Sect. III: ø80 mm.
+    pub bore_m: f64,
+    /// Rod diameter (m). Paper Sect. III: ø45 mm.
+    pub rod_m: f64,
+    /// A through rod (double-rod cylinder): both chambers have the annulus area. The draw-wire
+    /// paper's actuator model (seeds/001_…, eqs. 2–5: one area A, the load pressure P_L) is
+    /// such a symmetric cylinder.
+    #[serde(default)]
+    pub double_rod: bool,
+    /// Stroke (m). Paper Sect. III: 545 mm. Must match the stroke the URDF joint limits imply.
+    pub stroke_m: f64,
+    /// Dead volume of the piston-side chamber and its hose (m³). REFERENCE §5: 3–5 L; §7 ≈ 2.75 L.
+    pub dead_volume_a_m3: f64,
+    /// Dead volume of the rod-side chamber and its hose (m³).
+    pub dead_volume_b_m3: f64,
+    /// Internal leakage across the piston (m³/s per Pa): a good seal, 1.2 cm³/min at 10 MPa.
+    pub leakage_m3_s_pa: f64,
+    pub friction: FrictionParams,
+    pub cushion: CushionParams,
+    pub valve: ValveParams,
+}
+
+impl Default for CylinderParams {
+    fn default() -> Self {
+        CylinderParams {
+            bore_m: 0.080,
+            rod_m: 0.045,
+            double_rod: false,
+            stroke_m: 0.545,
+            dead_volume_a_m3: 2.75e-3,
+            dead_volume_b_m3: 3.0e-3,
+            leakage_m3_s_pa: 2.0e-15,
+            friction: FrictionParams::default(),
+            cushion: CushionParams::default(),
+            valve: ValveParams::default(),
+        }
+    }
+}
