@@ -9,9 +9,13 @@ pub enum Error {
     #[error("{file}: {msg}")]
     Urdf { file: PathBuf, msg: String },
 
-    /// A scene file that cannot be read, parsed or accepted.
-    #[error("{file}: {msg}")]
-    Scene { file: PathBuf, msg: String },
+    /// A scene file that cannot be read, parsed or accepted, and the field at fault.
+    #[error("{file}: {}{msg}", field_prefix(.field))]
+    Scene {
+        file: PathBuf,
+        field: Option<String>,
+        msg: String,
+    },
 
     /// A command-line override (`--set KEY=VALUE`) that does not fit the scene.
     #[error("--set {key}: {msg}")]
@@ -29,9 +33,107 @@ pub enum Error {
     #[error("t = {t_s:.4} s: {msg}")]
     Numerical { t_s: f64, msg: String },
 
-    /// A command's input that is not about a file (an experiment that cannot be run).
-    #[error("{0}")]
-    Input(String),
+    /// An experiment that cannot be run on its scene, flags or data (`name`: the command).
+    #[error("{name}: {msg}")]
+    Experiment { name: String, msg: String },
+
+    /// A command-line flag whose value cannot be used.
+    #[error("{flag}: {msg}")]
+    Flag { flag: String, msg: String },
+
+    /// Data a fit cannot use (`what`: the fit).
+    #[error("{what}: {msg}")]
+    Data { what: String, msg: String },
+
+    /// A Rerun recording that cannot be written or streamed.
+    #[error("rerun: {0}")]
+    Recording(String),
+
+    /// Output files that could not be written (each message names its file).
+    #[error("{}", .0.join("; "))]
+    Outputs(Vec<String>),
+}
+
+/// A value a check refused, and the field it is in (`field` as a scene's dotted path).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Invalid {
+    pub field: Option<String>,
+    pub msg: String,
+}
+
+impl Invalid {
+    /// A refused value of `field`.
+    pub fn at(field: impl Into<String>, msg: impl Into<String>) -> Self {
+        Invalid {
+            field: Some(field.into()),
+            msg: msg.into(),
+        }
+    }
+
+    /// A refusal about no single field.
+    pub fn msg(msg: impl Into<String>) -> Self {
+        Invalid {
+            field: None,
+            msg: msg.into(),
+        }
+    }
+}
+
+impl From<String> for Invalid {
+    fn from(msg: String) -> Self {
+        Invalid::msg(msg)
+    }
+}
+
+impl From<&str> for Invalid {
+    fn from(msg: &str) -> Self {
+        Invalid::msg(msg)
+    }
+}
+
+impl std::fmt::Display for Invalid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.field {
+            Some(field) => write!(f, "field `{field}`: {}", self.msg),
+            None => f.write_str(&self.msg),
+        }
+    }
+}
+
+impl Error {
+    /// An experiment's refusal.
+    pub fn experiment(name: &str, msg: impl Into<String>) -> Self {
+        Error::Experiment {
+            name: name.to_string(),
+            msg: msg.into(),
+        }
+    }
+
+    /// A scene's refusal, naming its file and the field.
+    pub fn scene(file: impl Into<PathBuf>, invalid: Invalid) -> Self {
+        Error::Scene {
+            file: file.into(),
+            field: invalid.field,
+            msg: invalid.msg,
+        }
+    }
+
+    /// A refused ARX fit.
+    pub fn arx_fit(msg: impl Into<String>) -> Self {
+        Error::Data {
+            what: "ARX fit".into(),
+            msg: msg.into(),
+        }
+    }
+
+    /// A scene's refusal about no single field (it cannot be read or parsed).
+    pub fn scene_file(file: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
+        Error::Scene {
+            file: file.into(),
+            field: None,
+            msg: msg.into(),
+        }
+    }
 }
 
 impl Error {
@@ -47,6 +149,14 @@ impl Error {
             source,
         }
     }
+}
+
+/// "field `f`: " for a field, nothing without one.
+fn field_prefix(field: &Option<String>) -> String {
+    field
+        .as_ref()
+        .map(|f| format!("field `{f}`: "))
+        .unwrap_or_default()
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -38,9 +38,10 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         ("--set-points-mm", &a.set_points_mm),
     ] {
         if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-            return Err(Error::Input(format!(
-                "{flag}: every value must be a positive number, got {v}"
-            )));
+            return Err(Error::Flag {
+                flag: flag.into(),
+                msg: format!("every value must be a positive number, got {v}"),
+            });
         }
     }
     let opts = CalibrationOptions {

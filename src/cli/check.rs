@@ -23,10 +23,10 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if is_urdf {
         if let Some(k) = a.overrides.sets.first() {
-            return Err(Error::Input(format!(
-                "{}: --set {k}: overrides apply to scenes, not to a URDF",
-                file.display()
-            )));
+            return Err(Error::Urdf {
+                file: file.clone(),
+                msg: format!("--set {k}: overrides apply to scenes, not to a URDF"),
+            });
         }
         let m = urdf::load_file(file)?;
         println!(

@@ -43,9 +43,10 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         "tuned" => GainPreset::Tuned,
         "paper" => GainPreset::Paper,
         other => {
-            return Err(Error::Input(format!(
-                "compare: --gains must be tuned or paper, got `{other}`"
-            )))
+            return Err(Error::experiment(
+                "compare",
+                format!("--gains must be tuned or paper, got `{other}`"),
+            ))
         }
     };
     if a.envelope {

@@ -19,6 +19,7 @@ use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::pid::{AntiWindup, Derivative, Pid, PidGains};
+use crate::error::Invalid;
 
 /// The simplified drive model inside the controller (eqs. 5–12), SI units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -179,34 +180,43 @@ fn default_rating() -> f64 {
 
 impl DriveScene {
     /// Checks the fields; the message names the field.
-    pub fn validate(&self, stroke_m: f64, supply_pa: f64) -> Result<(), String> {
+    pub fn validate(&self, stroke_m: f64, supply_pa: f64) -> Result<(), Invalid> {
         let finite_pos = |v: f64| v.is_finite() && v > 0.0;
         if !(self.set_point_m > 0.0 && self.set_point_m < stroke_m) {
-            return Err(format!(
-                "field `drive.set_point_m`: {} m is outside the stroke (0, {stroke_m}) m",
-                self.set_point_m
+            return Err(Invalid::at(
+                "drive.set_point_m",
+                format!(
+                    "{} m is outside the stroke (0, {stroke_m}) m",
+                    self.set_point_m
+                ),
             ));
         }
         if supply_pa > self.valve_rating_pa {
-            return Err(format!(
-                "field `hydraulics.supply_pressure_pa`: {:.1} MPa is above the valve's rating of {:.1} MPa (`drive.valve_rating_pa`)",
-                supply_pa / 1e6,
-                self.valve_rating_pa / 1e6
+            return Err(Invalid::at(
+                "hydraulics.supply_pressure_pa",
+                format!(
+                    "{:.1} MPa is above the valve's rating of {:.1} MPa (`drive.valve_rating_pa`)",
+                    supply_pa / 1e6,
+                    self.valve_rating_pa / 1e6
+                ),
             ));
         }
         let w = self.window;
         if !(w[0] >= 0.0 && w[0] < w[1] && w[1] < w[2] && w[2] < 1.0) {
-            return Err(format!(
-                "field `drive.window`: needs 0 ≤ {} < {} < {} < 1",
-                w[0], w[1], w[2]
+            return Err(Invalid::at(
+                "drive.window",
+                format!("needs 0 ≤ {} < {} < {} < 1", w[0], w[1], w[2]),
             ));
         }
         if self.compensation && self.coefficients.is_none() {
-            return Err("field `drive.coefficients`: compensation = true needs c_a and c_u (run `boomlab calibrate-compensation`)".into());
+            return Err(Invalid::at(
+                "drive.coefficients",
+                "compensation = true needs c_a and c_u (run `boomlab calibrate-compensation`)",
+            ));
         }
         if let Some(c) = &self.coefficients {
             if c.c_a.is_empty() {
-                return Err("field `drive.coefficients.c_a`: must not be empty".into());
+                return Err(Invalid::at("drive.coefficients.c_a", "must not be empty"));
             }
             for (v, f) in [
                 (&c.c_a[..], "c_a"),
@@ -214,15 +224,16 @@ impl DriveScene {
                 (&c.h_b_range[..], "h_b_range"),
             ] {
                 if v.iter().any(|x| !x.is_finite()) {
-                    return Err(format!(
-                        "field `drive.coefficients.{f}`: must be finite, got {v:?}"
+                    return Err(Invalid::at(
+                        format!("drive.coefficients.{f}"),
+                        format!("must be finite, got {v:?}"),
                     ));
                 }
             }
             if c.h_b_range[0] > c.h_b_range[1] {
-                return Err(format!(
-                    "field `drive.coefficients.h_b_range`: [lo, hi] with lo ≤ hi, got {:?}",
-                    c.h_b_range
+                return Err(Invalid::at(
+                    "drive.coefficients.h_b_range",
+                    format!("[lo, hi] with lo ≤ hi, got {:?}", c.h_b_range),
                 ));
             }
         }
@@ -238,36 +249,40 @@ impl DriveScene {
             ("flow_gain_m3_s", m.flow_gain_m3_s.unwrap_or(1.0)),
         ] {
             if !finite_pos(v) {
-                return Err(format!(
-                    "field `drive.model.{name}`: must be positive, got {v}"
+                return Err(Invalid::at(
+                    format!("drive.model.{name}"),
+                    format!("must be positive, got {v}"),
                 ));
             }
         }
         if !(m.viscous_n_s_m.is_finite() && m.viscous_n_s_m >= 0.0) {
-            return Err(format!(
-                "field `drive.model.viscous_n_s_m`: must be finite and ≥ 0, got {}",
-                m.viscous_n_s_m
+            return Err(Invalid::at(
+                "drive.model.viscous_n_s_m",
+                format!("must be finite and ≥ 0, got {}", m.viscous_n_s_m),
             ));
         }
         if (m.stroke_m - stroke_m).abs() > 1e-3 {
-            return Err(format!(
-                "field `drive.model.stroke_m`: {} m differs from the machine's stroke {stroke_m} m",
-                m.stroke_m
+            return Err(Invalid::at(
+                "drive.model.stroke_m",
+                format!(
+                    "{} m differs from the machine's stroke {stroke_m} m",
+                    m.stroke_m
+                ),
             ));
         }
         if !(self.pid.proportional_band > 0.0 && self.pid.proportional_band.is_finite()) {
-            return Err(format!(
-                "field `drive.pid.proportional_band`: must be positive, got {}",
-                self.pid.proportional_band
+            return Err(Invalid::at(
+                "drive.pid.proportional_band",
+                format!("must be positive, got {}", self.pid.proportional_band),
             ));
         }
         if self.pid.kp == Some(0.0) {
-            return Err("field `drive.pid.kp`: must be positive".into());
+            return Err(Invalid::at("drive.pid.kp", "must be positive"));
         }
         if !(m.rod_m > 0.0 && m.rod_m < m.bore_m) {
-            return Err(format!(
-                "field `drive.model.rod_m`: must lie in (0, bore), got {}",
-                m.rod_m
+            return Err(Invalid::at(
+                "drive.model.rod_m",
+                format!("must lie in (0, bore), got {}", m.rod_m),
             ));
         }
         for (name, v) in [
@@ -277,21 +292,25 @@ impl DriveScene {
             ("kd", self.pid.kd),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!(
-                    "field `drive.pid.{name}`: must be finite and ≥ 0, got {v}"
+                return Err(Invalid::at(
+                    format!("drive.pid.{name}"),
+                    format!("must be finite and ≥ 0, got {v}"),
                 ));
             }
         }
         if !finite_pos(self.reference_resolution_m) {
-            return Err(format!(
-                "field `drive.reference_resolution_m`: must be a positive finite number, got {}",
-                self.reference_resolution_m
+            return Err(Invalid::at(
+                "drive.reference_resolution_m",
+                format!(
+                    "must be a positive finite number, got {}",
+                    self.reference_resolution_m
+                ),
             ));
         }
         if !(self.start_s.is_finite() && self.start_s >= 0.0) {
-            return Err(format!(
-                "field `drive.start_s`: must be finite and not negative, got {}",
-                self.start_s
+            return Err(Invalid::at(
+                "drive.start_s",
+                format!("must be finite and not negative, got {}", self.start_s),
             ));
         }
         Ok(())

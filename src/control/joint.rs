@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::pid::{AntiWindup, Derivative, Pid, PidGains};
 use crate::control::presets::{paper_gains, tuned_gains, GainPreset, Gains};
+use crate::error::Invalid;
 use crate::estimation::{EstimatorKind, JointEstimate};
 use crate::model::MachineModel;
 
@@ -102,7 +103,7 @@ impl ControlScene {
             .collect()
     }
 
-    pub fn validate(&self, model: &MachineModel) -> Result<(), String> {
+    pub fn validate(&self, model: &MachineModel) -> Result<(), Invalid> {
         for (name, map) in [
             ("kp", &self.kp),
             ("kv", &self.kv),
@@ -114,17 +115,19 @@ impl ControlScene {
             for (j, v) in map {
                 let f = format!("control.{name}.{j}");
                 if model.joint_index(j).is_none() {
-                    return Err(format!(
-                        "field `{f}`: the machine has no movable joint `{j}`"
+                    return Err(Invalid::at(
+                        &f,
+                        format!("the machine has no movable joint `{j}`"),
                     ));
                 }
                 if name == "valve_sign" {
                     if v.abs() != 1.0 {
-                        return Err(format!("field `{f}`: must be +1 or -1, got {v}"));
+                        return Err(Invalid::at(&f, format!("must be +1 or -1, got {v}")));
                     }
                 } else if !(v.is_finite() && *v >= 0.0) {
-                    return Err(format!(
-                        "field `{f}`: must be finite and not negative, got {v}"
+                    return Err(Invalid::at(
+                        &f,
+                        format!("must be finite and not negative, got {v}"),
                     ));
                 }
             }
@@ -133,15 +136,15 @@ impl ControlScene {
             let t = tuned_gains()?;
             for j in &model.joints {
                 if !t.values().all(|m| m.contains_key(&j.name)) {
-                    return Err(format!(
-                        "field `control.gains`: the tuned preset has no gains for joint `{}`",
-                        j.name
+                    return Err(Invalid::at(
+                        "control.gains",
+                        format!("the tuned preset has no gains for joint `{}`", j.name),
                     ));
                 }
             }
         }
         if self.delay_samples > 1 {
-            return Err("field `control.delay_samples`: 0 or 1".into());
+            return Err(Invalid::at("control.delay_samples", "0 or 1"));
         }
         Ok(())
     }

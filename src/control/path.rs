@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::control::kinematics::Boom2;
+use crate::error::Invalid;
 use crate::model::MachineModel;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -55,32 +56,38 @@ pub struct PathRef {
 }
 
 impl PathRef {
-    pub fn new(scene: &PathScene, boom: Boom2) -> Result<PathRef, String> {
+    pub fn new(scene: &PathScene, boom: Boom2) -> Result<PathRef, Invalid> {
         if scene.points_m.len() < 2 {
-            return Err("field `path.points_m`: a path needs at least two points".into());
+            return Err(Invalid::at(
+                "path.points_m",
+                "a path needs at least two points",
+            ));
         }
         if scene.points_m.iter().flatten().any(|v| !v.is_finite()) {
-            return Err("field `path.points_m`: points must be finite".into());
+            return Err(Invalid::at("path.points_m", "points must be finite"));
         }
         let n = scene.points_m.len() - 1;
         let durations = match &scene.segments_s {
             Some(d) if d.len() != n => {
-                return Err(format!(
-                    "field `path.segments_s`: {} durations for {n} segments",
-                    d.len()
+                return Err(Invalid::at(
+                    "path.segments_s",
+                    format!("{} durations for {n} segments", d.len()),
                 ))
             }
             Some(d) => d.clone(),
             None => vec![scene.segment_s; n],
         };
         if let Some(i) = durations.iter().position(|d| !(d.is_finite() && *d > 0.0)) {
-            return Err(format!(
-                "field `path.segments_s`: segment {i} has duration {}, not positive",
-                durations[i]
+            return Err(Invalid::at(
+                "path.segments_s",
+                format!("segment {i} has duration {}, not positive", durations[i]),
             ));
         }
         if !(scene.start_s.is_finite() && scene.start_s >= 0.0) {
-            return Err("field `path.start_s`: must be finite and not negative".into());
+            return Err(Invalid::at(
+                "path.start_s",
+                "must be finite and not negative",
+            ));
         }
         Ok(PathRef {
             boom,
@@ -116,7 +123,7 @@ impl PathRef {
 
     /// Checks the path at the control rate (at most a million points) against reach and joint
     /// limits; the error names the first unreachable point and its time.
-    pub fn check_reachable(&self, model: &MachineModel, control_hz: f64) -> Result<(), String> {
+    pub fn check_reachable(&self, model: &MachineModel, control_hz: f64) -> Result<(), Invalid> {
         // Every control tick, but at most a million points for very long paths (the segments
         // are straight, so the geometry is covered long before that).
         let rate = control_hz.min(1e6 / self.end_s().max(1e-9));
@@ -125,18 +132,18 @@ impl PathRef {
             let t = k as f64 / rate;
             let p = self.tip_at(t);
             let q = self.boom.inverse(p).ok_or_else(|| {
-                format!(
+                Invalid::msg(format!(
                     "path: point ({:.3}, {:.3}) m at t = {t:.3} s is out of the boom's reach",
                     p[0], p[1]
-                )
+                ))
             })?;
             for (j, joint) in model.joints.iter().enumerate() {
                 if let Some((lo, hi)) = joint.limits {
                     if q[j] < lo || q[j] > hi {
-                        return Err(format!(
+                        return Err(Invalid::msg(format!(
                             "path: point ({:.3}, {:.3}) m at t = {t:.3} s needs joint `{}` at {:.4} rad, outside its limits {lo}..{hi} (the cylinder's stroke)",
                             p[0], p[1], joint.name, q[j]
-                        ));
+                        )));
                     }
                 }
             }

@@ -5,6 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::control::pid::{AntiWindup, Derivative, Pid, PidGains};
+use crate::error::Invalid;
 use crate::numerics::signal::Signal;
 use crate::sensors::wire::WireSensorScene;
 
@@ -67,16 +68,19 @@ fn default_sample() -> f64 {
 
 impl WireScene {
     /// Checks the loop against the control rate, the run's length and the joint's stroke.
-    pub fn validate(&self, control_hz: f64, duration_s: f64, stroke_m: f64) -> Result<(), String> {
+    pub fn validate(&self, control_hz: f64, duration_s: f64, stroke_m: f64) -> Result<(), Invalid> {
         let ticks = self.sample_s * control_hz;
         if !(self.sample_s > 0.0
             && self.sample_s <= duration_s
             && (ticks - ticks.round()).abs() < 1e-9
             && ticks >= 1.0)
         {
-            return Err(format!(
-                "field `wire.sample_s`: {:?} s is not a whole number of control ticks within the run",
-                self.sample_s
+            return Err(Invalid::at(
+                "wire.sample_s",
+                format!(
+                    "{:?} s is not a whole number of control ticks within the run",
+                    self.sample_s
+                ),
             ));
         }
         // The sensor first: its range bounds the positions checked below.
@@ -87,21 +91,23 @@ impl WireScene {
             (s.damping, "damping"),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "field `wire.sensor.{f}`: must be a positive finite number, got {v}"
+                return Err(Invalid::at(
+                    format!("wire.sensor.{f}"),
+                    format!("must be a positive finite number, got {v}"),
                 ));
             }
         }
         if s.adc_bits < 1 {
-            return Err("field `wire.sensor.adc_bits`: must be at least 1".into());
+            return Err(Invalid::at("wire.sensor.adc_bits", "must be at least 1"));
         }
         // Positions the loop aims at must lie in the stroke and the sensor's range.
         let top = stroke_m.min(self.sensor.range_m);
         let inside = |v: f64| (0.0..=top).contains(&v);
         match &self.control {
             WireControl::Multisine { center_m, .. } if !inside(*center_m) => {
-                return Err(format!(
-                    "field `wire.control.center_m`: {center_m} m is outside [0, {top}] m"
+                return Err(Invalid::at(
+                    "wire.control.center_m",
+                    format!("{center_m} m is outside [0, {top}] m"),
                 ));
             }
             WireControl::Pid { reference, .. } | WireControl::P { reference, .. } => {
@@ -110,10 +116,8 @@ impl WireScene {
                     let t = k as f64 / control_hz;
                     !inside(reference.iter().map(|s| s.value(t)).sum())
                 }) {
-                    return Err(format!(
-                        "field `wire.control.reference`: at t = {:.3} s it leaves [0, {top}] m (the stroke and the sensor's range)",
-                        k as f64 / control_hz
-                    ));
+                    return Err(Invalid::at("wire.control.reference", format!("at t = {:.3} s it leaves [0, {top}] m (the stroke and the sensor's range)",
+                        k as f64 / control_hz)));
                 }
             }
             _ => {}
@@ -134,7 +138,10 @@ impl WireScene {
             WireControl::P { kp, .. } => vec![*kp],
         };
         if gains.iter().any(|g| !(g.is_finite() && *g >= 0.0)) {
-            return Err("field `wire.control`: gains and amplitudes must be finite and ≥ 0".into());
+            return Err(Invalid::at(
+                "wire.control",
+                "gains and amplitudes must be finite and ≥ 0",
+            ));
         }
         Ok(())
     }

@@ -48,15 +48,13 @@ pub fn allan(
     seed: u64,
 ) -> Result<AllanResult> {
     if !(duration_s > 0.0 && rate_hz > 0.0) || duration_s * rate_hz > 1e9 {
-        return Err(Error::Input(format!(
-            "allan: need a positive duration and rate (at most 1e9 samples), got {duration_s} s at {rate_hz} Hz"
+        return Err(Error::experiment("allan", format!("need a positive duration and rate (at most 1e9 samples), got {duration_s} s at {rate_hz} Hz"
         )));
     }
     // The shortest cluster is 10 samples and the fits need clusters up to a twentieth of the
     // record: fewer than 10 000 samples leave nothing to fit.
     if duration_s * rate_hz < 1e4 {
-        return Err(Error::Input(format!(
-            "allan: --duration {duration_s} s at --rate {rate_hz} Hz gives {:.0} samples; at least 10000 are needed",
+        return Err(Error::experiment("allan", format!("--duration {duration_s} s at --rate {rate_hz} Hz gives {:.0} samples; at least 10000 are needed",
             (duration_s * rate_hz).floor()
         )));
     }

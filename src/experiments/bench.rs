@@ -92,7 +92,7 @@ pub fn bench(
                 };
                 let (stream, errors) = viz::open_stream(&scene.name, &opts);
                 let Some(stream) = stream else {
-                    return Err(Error::Input(errors.join("; ")));
+                    return Err(Error::Recording(errors.join("; ")));
                 };
                 let control_hz = scene.rates.control_hz;
                 let mut rs = RerunSink::new(stream, Scenery::of(&sim), control_hz, false);

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::control::drive::Compensation;
 use crate::control::loops::DriveOutcome;
-use crate::error::{Error, Result};
+use crate::error::{Error, Invalid, Result};
 use crate::model::MachineModel;
 use crate::scene::{self, Scene, SceneSource};
 use crate::sim::Sim;
@@ -103,10 +103,10 @@ pub struct Calibration {
 /// Runs one move of a drive scene; returns what it measured.
 pub fn run_move(scene: &Scene, model: &MachineModel) -> Result<DriveOutcome> {
     if scene.drive.is_none() {
-        return Err(Error::Input(format!(
-            "{}: not a linear-drive scene (no [drive] table)",
-            scene.file.display()
-        )));
+        return Err(Error::scene(
+            &scene.file,
+            Invalid::msg("not a linear-drive scene (no [drive] table)"),
+        ));
     }
     let mut sim = Sim::new(scene, model.clone())?;
     sim.run(&mut NullSink)?;
@@ -168,9 +168,7 @@ pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Cali
     };
     // A cubic c_a needs four pressures (h_b levels), a linear c_u two set points.
     if opts.repeats == 0 || distinct(&opts.pressures_pa) < 4 || distinct(&opts.set_points_m) < 2 {
-        return Err(Error::Input(
-            "calibrate-compensation: needs at least 4 distinct pressures, 2 distinct set points and 1 repeat (a cubic c_a, a linear c_u)".into(),
-        ));
+        return Err(Error::experiment("calibrate-compensation", "needs at least 4 distinct pressures, 2 distinct set points and 1 repeat (a cubic c_a, a linear c_u)"));
     }
     let (base, model) = scene::load(source, &opts.sets)?;
     {
@@ -179,10 +177,13 @@ pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Cali
             let j = model.joint_index(&d.joint).expect("validated");
             let y0 = scene.initial_positions(&model)[j];
             if y0.abs() > 1e-3 {
-                return Err(Error::Input(format!(
-                    "calibrate-compensation: field `initial.positions.{}`: the procedure starts homed at the retracted end (0), not at {y0} m",
-                    d.joint
-                )));
+                return Err(Error::scene(
+                    &source.path,
+                    Invalid::at(
+                        format!("initial.positions.{}", d.joint),
+                        format!("calibrate-compensation starts homed at the retracted end (0), not at {y0} m"),
+                    ),
+                ));
             }
         }
     }
@@ -220,17 +221,16 @@ pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Cali
         }
     }
     if moves.iter().any(|m| m.final_m <= 0.0) {
-        return Err(Error::Input(
-            "calibrate-compensation: a move did not leave the retracted end".into(),
+        return Err(Error::experiment(
+            "calibrate-compensation",
+            "a move did not leave the retracted end",
         ));
     }
     let hb: Vec<f64> = moves.iter().map(|m| m.h_b_m_s).collect();
     let us: Vec<f64> = moves.iter().map(|m| m.set_point_m).collect();
     let k: Vec<f64> = moves.iter().map(|m| m.set_point_m / m.final_m).collect();
     let coefficients = fit(&hb, &us, &k).ok_or_else(|| {
-        Error::Input(
-            "calibrate-compensation: the moves cannot identify c_a and c_u (fewer than 4 distinct h_b levels or 2 set points)".into(),
-        )
+        Error::experiment("calibrate-compensation", "the moves cannot identify c_a and c_u (fewer than 4 distinct h_b levels or 2 set points)")
     })?;
     let max_fit_error_m = moves
         .iter()
@@ -319,7 +319,8 @@ pub fn write_case_scenes(dir: &Path, base_text: &str, c: &Compensation) -> Resul
     for u in CASE_SET_POINTS_M {
         for p in CASE_PRESSURES_PA {
             for on in [false, true] {
-                let (name, body) = case_scene(base_text, p, u, on, c).map_err(Error::Input)?;
+                let (name, body) = case_scene(base_text, p, u, on, c)
+                    .map_err(|e| Error::experiment("calibrate-compensation", e))?;
                 let path = dir.join(format!("{name}.toml"));
                 let text = format!(
                     "# Written by `boomlab calibrate-compensation --write-scenes` from the linear-drive\n# base scene (scenes/linear_drive.toml, documented there): u = {:.0} mm, p0 = {:.0} MPa,\n# set-point compensation {} (Rybarczyk eq. 2), c_a and c_u fitted on the simulated stand.\n{body}",

@@ -91,7 +91,7 @@ pub struct EnvelopeCell {
 /// `tune` found and each Ka of [`ENVELOPE_KA`] on both joints, whether the run is stable (see
 /// [`path_run`]) and its max e_c.
 pub fn envelope(source: &SceneSource) -> Result<Vec<EnvelopeCell>> {
-    let tuned = tuned_gains().map_err(Error::Input)?;
+    let tuned = tuned_gains().map_err(|e| Error::experiment("compare", e))?;
     let (base, model) = scene::load(source, &[])?;
     let mut cells = Vec::new();
     for (feedback, joints) in &tuned {
@@ -121,9 +121,10 @@ fn feedback_kind(name: &str) -> Result<EstimatorKind> {
     match name {
         "encoder" => Ok(EstimatorKind::Encoder),
         "mems" => Ok(EstimatorKind::Mems),
-        other => Err(Error::Input(format!(
-            "the tuned preset has an unknown feedback source `{other}` (encoder or mems)"
-        ))),
+        other => Err(Error::experiment(
+            "compare",
+            format!("the tuned preset has an unknown feedback source `{other}` (encoder or mems)"),
+        )),
     }
 }
 

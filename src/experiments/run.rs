@@ -54,10 +54,10 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     let mut sim = Sim::new(&scene, model)?;
     check_row_memory(source, &sim)?;
     if out_dir.exists() && !out_dir.is_dir() {
-        return Err(Error::Input(format!(
-            "output folder {}: is a file, not a folder",
-            out_dir.display()
-        )));
+        return Err(Error::Flag {
+            flag: format!("output folder {}", out_dir.display()),
+            msg: "is a file, not a folder".into(),
+        });
     }
     std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
 

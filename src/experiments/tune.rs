@@ -70,11 +70,11 @@ impl StepRig {
     ) -> Result<StepRig> {
         let j = model
             .joint_index(joint)
-            .ok_or_else(|| Error::Input(format!("tune: no joint `{joint}`")))?;
+            .ok_or_else(|| Error::experiment("tune", format!("no joint `{joint}`")))?;
         let centre = Boom2::from_model(model, &base.output.tip_frame)
-            .map_err(Error::Input)?
+            .map_err(|e| Error::experiment("tune", e))?
             .inverse(pose)
-            .ok_or_else(|| Error::Input(format!("tune: pose {pose:?} is out of reach")))?;
+            .ok_or_else(|| Error::experiment("tune", format!("pose {pose:?} is out of reach")))?;
         let sc = base.patched(model, |sc| {
             // At the pose, no path: the reference is held and stepped by hand.
             sc.path = None;
@@ -221,10 +221,8 @@ fn limit(
 pub fn tune(source: &SceneSource, sets: &[String]) -> Result<TunedGains> {
     let (sc, model) = scene::load(source, sets)?;
     sc.require_hydraulics(source, "tune")?;
-    Boom2::from_model(&model, &sc.output.tip_frame).map_err(|e| Error::Scene {
-        file: source.path.clone(),
-        msg: format!("tune: {e}"),
-    })?;
+    Boom2::from_model(&model, &sc.output.tip_frame)
+        .map_err(|e| Error::scene_file(&source.path, format!("tune: {e}")))?;
     let joints: Vec<String> = sc
         .actuators_resolved(&model)
         .into_iter()
@@ -348,11 +346,10 @@ pub fn paper_gains_text(joint: &str, feedback: &str) -> &'static str {
 pub fn check_preset_path(path: &std::path::Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
-            return Err(Error::Input(format!(
-                "--write {}: no folder {}",
-                path.display(),
-                dir.display()
-            )));
+            return Err(Error::Flag {
+                flag: format!("--write {}", path.display()),
+                msg: format!("no folder {}", dir.display()),
+            });
         }
     }
     Ok(())

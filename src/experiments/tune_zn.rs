@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::control::loops::WireSignal;
 use crate::control::pid::Pid;
 use crate::control::wire::{wire_pid, WireControl};
-use crate::error::{Error, Result};
+use crate::error::{Error, Invalid, Result};
 use crate::experiments::toolkit::wire::run_sampled;
 use crate::model::MachineModel;
 use crate::numerics::arx::ultimate_on_model;
@@ -20,7 +20,7 @@ use crate::scene::{self, Scene, SceneSource};
 /// step, sampled at the loop rate. `base` is the loaded identification scene.
 fn p_step_error(base: &Scene, model: &MachineModel, kp: f64) -> Result<(Vec<f64>, f64)> {
     let Some(w) = base.wire.as_ref() else {
-        return Err(Error::Input("tune-zn: not a draw-wire scene".into()));
+        return Err(Error::experiment("tune-zn", "not a draw-wire scene"));
     };
     let center = match &w.control {
         WireControl::Multisine { center_m, .. } => *center_m,
@@ -80,9 +80,10 @@ pub fn ultimate_on_drive(source: &SceneSource, sets: &[String], guess: f64) -> R
     };
     let (mut lo, mut hi) = (0.2 * guess, 5.0 * guess);
     if unstable(lo)? || !unstable(hi)? {
-        return Err(Error::Input(format!(
-            "tune-zn: no stability boundary between Kp {lo:.3} and {hi:.3} on the drive"
-        )));
+        return Err(Error::experiment(
+            "tune-zn",
+            format!("no stability boundary between Kp {lo:.3} and {hi:.3} on the drive"),
+        ));
     }
     for _ in 0..14 {
         let mid = (lo * hi).sqrt();
@@ -155,12 +156,7 @@ pub fn closed_loop_agreement(
         .wire
         .as_ref()
         .and_then(|w| wire_pid(&w.control))
-        .ok_or_else(|| {
-            Error::Input(format!(
-                "{}: field `wire.control`: not a PID loop",
-                source.path.display()
-            ))
-        })?;
+        .ok_or_else(|| Error::scene(&source.path, Invalid::at("wire.control", "not a PID loop")))?;
     let (r, y) = closed_loop_record(source, sets)?;
     let y_arx = arx_closed_loop(arx, &pid, &r, y[0]);
     Ok((fit_percent(&y, &y_arx), r, y, y_arx))
@@ -230,7 +226,7 @@ pub fn pid_row(kcr: f64, tcr: f64) -> ZnGains {
 pub fn tune_zn(source: &SceneSource, sets: &[String]) -> Result<TuneZnReport> {
     let id = crate::experiments::toolkit::wire::identify_arx(source, sets)?;
     let (k_m, t_m) = ultimate_on_model(&id.arx)
-        .ok_or_else(|| Error::Input("tune-zn: the ARX model has no finite ultimate gain".into()))?;
+        .ok_or_else(|| Error::experiment("tune-zn", "the ARX model has no finite ultimate gain"))?;
     let (k_d, t_d) = ultimate_on_drive(source, sets, k_m)?;
     let mut closed_loop = std::collections::BTreeMap::new();
     for name in ["step", "sine"] {

@@ -37,14 +37,12 @@ pub fn fit_arx(u: &[f64], y: &[f64], na: usize, nb: usize, nk: usize, ts: f64) -
     let start = na.max(nk + nb - 1);
     let n = y.len();
     if n <= start + na + nb {
-        return Err(Error::Input(
-            "sysid: too few samples for the ARX orders".into(),
-        ));
+        return Err(Error::arx_fit("too few samples for the ARX orders"));
     }
     let mean_u = u.iter().sum::<f64>() / u.len() as f64;
     if u.iter().all(|v| (v - mean_u).abs() < 1e-12) {
-        return Err(Error::Input(
-            "sysid: the input is constant: the data cannot identify a model".into(),
+        return Err(Error::arx_fit(
+            "the input is constant: the data cannot identify a model",
         ));
     }
     let rows = n - start;
@@ -61,13 +59,13 @@ pub fn fit_arx(u: &[f64], y: &[f64], na: usize, nb: usize, nk: usize, ts: f64) -
     let smax = svd.singular_values.max();
     let smin = svd.singular_values.min();
     if !(smin > 1e-10 * smax) {
-        return Err(Error::Input(
-            "sysid: the data do not excite the model (singular regression)".into(),
+        return Err(Error::arx_fit(
+            "the data do not excite the model (singular regression)",
         ));
     }
     let theta = svd
         .solve(&target, 1e-12)
-        .map_err(|e| Error::Input(format!("sysid: {e}")))?;
+        .map_err(|e| Error::arx_fit(e.to_string()))?;
     Ok(Arx {
         a: theta.iter().take(na).copied().collect(),
         b: theta.iter().skip(na).copied().collect(),

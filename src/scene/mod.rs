@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Invalid, Result};
 use crate::hydraulics::{CylinderParams, FluidParams, SupplyParams};
 use crate::model::MachineModel;
 use crate::numerics::signal::Signal;
@@ -263,10 +263,7 @@ impl Default for Output {
 
 /// Parses and checks a scene against its machine; returns the scene and the machine model.
 pub fn load(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineModel)> {
-    let scene_err = |msg: String| Error::Scene {
-        file: source.path.clone(),
-        msg,
-    };
+    let scene_err = |msg: String| Error::scene_file(&source.path, msg);
     let mut value: toml::Value = toml::from_str::<toml::Table>(&source.text)
         .map(toml::Value::Table)
         .map_err(|e| scene_err(format!("not valid TOML: {}", one_line(e.message()))))?;
@@ -277,7 +274,7 @@ pub fn load(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineMode
         if path == "." || path.is_empty() {
             scene_err(inner)
         } else {
-            scene_err(format!("field `{path}`: {inner}"))
+            Error::scene(&source.path, Invalid::at(path, inner))
         }
     })?;
     scene.file = source.path.clone();
@@ -295,7 +292,9 @@ pub fn load(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineMode
         source.dir.join(&scene.machine)
     };
     let model = crate::model::urdf::load_path_or_builtin(&machine_path)?;
-    scene.validate(&model).map_err(scene_err)?;
+    scene
+        .validate(&model)
+        .map_err(|e| Error::scene(&source.path, e))?;
     Ok((scene, model))
 }
 
@@ -310,10 +309,7 @@ impl Scene {
     pub fn patched(&self, model: &MachineModel, patch: impl FnOnce(&mut Scene)) -> Result<Scene> {
         let mut s = self.clone();
         patch(&mut s);
-        s.validate(model).map_err(|msg| Error::Scene {
-            file: s.file.clone(),
-            msg,
-        })?;
+        s.validate(model).map_err(|e| Error::scene(&s.file, e))?;
         Ok(s)
     }
 
@@ -323,12 +319,13 @@ impl Scene {
         if self.hydraulics.enabled {
             return Ok(());
         }
-        Err(Error::Scene {
-            file: source.path.clone(),
-            msg: format!(
-                "field `hydraulics.enabled`: {command} needs the hydraulics on (the valves move nothing)"
+        Err(Error::scene(
+            &source.path,
+            Invalid::at(
+                "hydraulics.enabled",
+                format!("{command} needs the hydraulics on (the valves move nothing)"),
             ),
-        })
+        ))
     }
 
     /// Actuators after defaults, in joint order: (joint name, base frame, rod frame,

@@ -58,10 +58,8 @@ pub struct SceneSource {
 
 impl SceneSource {
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Scene {
-            file: path.to_path_buf(),
-            msg: format!("cannot read: {e}"),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::scene_file(path, format!("cannot read: {e}")))?;
         Ok(SceneSource {
             path: path.to_path_buf(),
             dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),

@@ -2,12 +2,13 @@
 //! each message names the field.
 
 use super::Scene;
+use crate::error::Invalid;
 use crate::model::MachineModel;
 use crate::numerics::signal::Signal;
 
 impl Scene {
     /// Checks values and names against the machine; the message names the field.
-    pub fn validate(&self, model: &MachineModel) -> std::result::Result<(), String> {
+    pub fn validate(&self, model: &MachineModel) -> std::result::Result<(), Invalid> {
         self.validate_rates(model)?;
         self.validate_hydraulics()?;
         self.validate_actuators(model)?;
@@ -16,7 +17,7 @@ impl Scene {
     }
 
     /// Checks name, rates and initial pose.
-    fn validate_rates(&self, model: &MachineModel) -> std::result::Result<(), String> {
+    fn validate_rates(&self, model: &MachineModel) -> std::result::Result<(), Invalid> {
         // The name becomes the default output folder runs/<name>/: one path component.
         if self.name.is_empty()
             || self.name == "."
@@ -26,9 +27,12 @@ impl Scene {
                 .chars()
                 .any(|c| c == '/' || c == '\\' || c.is_control())
         {
-            return Err(format!(
-                "field `name`: {:?} is not usable as a folder name (runs/<name>/): no slashes, `.` or `..`",
-                self.name
+            return Err(Invalid::at(
+                "name",
+                format!(
+                    "{:?} is not usable as a folder name (runs/<name>/): no slashes, `.` or `..`",
+                    self.name
+                ),
             ));
         }
         positive(self.duration_s, "duration_s")?;
@@ -36,33 +40,37 @@ impl Scene {
         positive(self.rates.physics_hz, "rates.physics_hz")?;
         let ratio = self.rates.physics_hz / self.rates.control_hz;
         if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
-            return Err(format!(
-                "field `rates.physics_hz`: {} Hz is not an integer multiple of rates.control_hz = {} Hz",
-                self.rates.physics_hz, self.rates.control_hz
+            return Err(Invalid::at(
+                "rates.physics_hz",
+                format!(
+                    "{} Hz is not an integer multiple of rates.control_hz = {} Hz",
+                    self.rates.physics_hz, self.rates.control_hz
+                ),
             ));
         }
         if self.rates.hydraulic_substeps == 0 || self.rates.hydraulic_substeps > 1000 {
-            return Err("field `rates.hydraulic_substeps`: must be 1..=1000".into());
+            return Err(Invalid::at("rates.hydraulic_substeps", "must be 1..=1000"));
         }
         if self.duration_s * self.rates.physics_hz > 1.0e9 {
-            return Err("field `duration_s`: more than 1e9 physics steps".into());
+            return Err(Invalid::at("duration_s", "more than 1e9 physics steps"));
         }
         finite(self.physics.gravity_m_s2, "physics.gravity_m_s2")?;
         if self.physics.solver_iterations == 0 || self.physics.solver_iterations > 100 {
-            return Err("field `physics.solver_iterations`: must be 1..=100".into());
+            return Err(Invalid::at("physics.solver_iterations", "must be 1..=100"));
         }
         for (name, q) in &self.initial.positions {
             let field = format!("initial.positions.{name}");
             let j = model.joint_index(name).ok_or_else(|| {
-                format!("field `{field}`: the machine has no movable joint `{name}`")
+                Invalid::at(&field, format!("the machine has no movable joint `{name}`"))
             })?;
             finite(*q, &field)?;
             let limited =
                 self.physics.joint_limits != super::JointLimits::Off || self.hydraulics.enabled;
             if let (true, Some((lo, hi))) = (limited, model.joints[j].limits) {
                 if *q < lo || *q > hi {
-                    return Err(format!(
-                        "field `{field}`: {q} is outside the joint limits {lo}..{hi} of joint `{name}`"
+                    return Err(Invalid::at(
+                        field,
+                        format!("{q} is outside the joint limits {lo}..{hi} of joint `{name}`"),
                     ));
                 }
             }
@@ -71,7 +79,7 @@ impl Scene {
     }
 
     /// Checks the hydraulic circuit's pressures and fluid.
-    fn validate_hydraulics(&self) -> std::result::Result<(), String> {
+    fn validate_hydraulics(&self) -> std::result::Result<(), Invalid> {
         let h = &self.hydraulics;
         for (v, f) in [
             (h.supply_pressure_pa, "hydraulics.supply_pressure_pa"),
@@ -94,61 +102,86 @@ impl Scene {
             finite(v, f)?;
         }
         if h.min_bulk_fraction > 1.0 {
-            return Err("field `hydraulics.min_bulk_fraction`: must be at most 1".into());
+            return Err(Invalid::at(
+                "hydraulics.min_bulk_fraction",
+                "must be at most 1",
+            ));
         }
         // Gauge pressures: nothing lies below absolute vacuum.
         const VACUUM_GAUGE_PA: f64 = -101_325.0;
         if h.min_pressure_pa < VACUUM_GAUGE_PA {
-            return Err(format!(
-                "field `hydraulics.min_pressure_pa`: {} Pa (gauge) is below absolute vacuum ({VACUUM_GAUGE_PA} Pa)",
-                h.min_pressure_pa
+            return Err(Invalid::at(
+                "hydraulics.min_pressure_pa",
+                format!(
+                    "{} Pa (gauge) is below absolute vacuum ({VACUUM_GAUGE_PA} Pa)",
+                    h.min_pressure_pa
+                ),
             ));
         }
         if h.air_knee_pa < 0.0 {
-            return Err(format!(
-                "field `hydraulics.air_knee_pa`: must not be negative (0 = constant bulk modulus), got {}",
-                h.air_knee_pa
+            return Err(Invalid::at(
+                "hydraulics.air_knee_pa",
+                format!(
+                    "must not be negative (0 = constant bulk modulus), got {}",
+                    h.air_knee_pa
+                ),
             ));
         }
         if h.min_pressure_pa > h.tank_pressure_pa {
-            return Err(format!(
-                "field `hydraulics.min_pressure_pa`: {} Pa is above tank_pressure_pa {} Pa",
-                h.min_pressure_pa, h.tank_pressure_pa
+            return Err(Invalid::at(
+                "hydraulics.min_pressure_pa",
+                format!(
+                    "{} Pa is above tank_pressure_pa {} Pa",
+                    h.min_pressure_pa, h.tank_pressure_pa
+                ),
             ));
         }
         if h.tank_pressure_pa >= h.supply_pressure_pa {
-            return Err(format!(
-                "field `hydraulics.tank_pressure_pa`: {} Pa is not below supply_pressure_pa {} Pa",
-                h.tank_pressure_pa, h.supply_pressure_pa
+            return Err(Invalid::at(
+                "hydraulics.tank_pressure_pa",
+                format!(
+                    "{} Pa is not below supply_pressure_pa {} Pa",
+                    h.tank_pressure_pa, h.supply_pressure_pa
+                ),
             ));
         }
         if h.relief_pressure_pa < h.supply_pressure_pa {
-            return Err(format!(
-                "field `hydraulics.supply_pressure_pa`: {} Pa is above the relief setting {} Pa (the valve's rating)",
-                h.supply_pressure_pa, h.relief_pressure_pa
+            return Err(Invalid::at(
+                "hydraulics.supply_pressure_pa",
+                format!(
+                    "{} Pa is above the relief setting {} Pa (the valve's rating)",
+                    h.supply_pressure_pa, h.relief_pressure_pa
+                ),
             ));
         }
         if h.initial_low_pressure_pa < h.min_pressure_pa
             || h.initial_low_pressure_pa > h.supply_pressure_pa
         {
-            return Err("field `hydraulics.initial_low_pressure_pa`: must lie between min_pressure_pa and supply_pressure_pa".into());
+            return Err(Invalid::at(
+                "hydraulics.initial_low_pressure_pa",
+                "must lie between min_pressure_pa and supply_pressure_pa",
+            ));
         }
         Ok(())
     }
 
     /// Checks the cylinders and the open-loop inputs.
-    fn validate_actuators(&self, model: &MachineModel) -> std::result::Result<(), String> {
+    fn validate_actuators(&self, model: &MachineModel) -> std::result::Result<(), Invalid> {
         for (name, a) in &self.actuators {
             let pre = format!("actuators.{name}");
             if model.joint_index(name).is_none() {
-                return Err(format!(
-                    "field `{pre}`: the machine has no movable joint `{name}`"
+                return Err(Invalid::at(
+                    &pre,
+                    format!("the machine has no movable joint `{name}`"),
                 ));
             }
             for (frame, f) in [(&a.base_frame, "base_frame"), (&a.rod_frame, "rod_frame")] {
                 if let Some(fr) = frame {
                     if model.frame(fr).is_none() {
-                        return Err(format!("field `{pre}.{f}`: the machine has no link `{fr}`"));
+                        return Err(Invalid::at(
+                            format!("{pre}.{f}"),
+                            format!("the machine has no link `{fr}`"),
+                        ));
                     }
                 }
             }
@@ -189,18 +222,25 @@ impl Scene {
             ] {
                 finite(v, &format!("{p}.{f}"))?;
                 if v < 0.0 {
-                    return Err(format!("field `{p}.{f}`: must not be negative, got {v}"));
+                    return Err(Invalid::at(
+                        format!("{p}.{f}"),
+                        format!("must not be negative, got {v}"),
+                    ));
                 }
             }
             if c.rod_m >= c.bore_m {
-                return Err(format!(
-                    "field `{p}.rod_m`: rod ø{} m is not smaller than bore ø{} m",
-                    c.rod_m, c.bore_m
+                return Err(Invalid::at(
+                    format!("{p}.rod_m"),
+                    format!(
+                        "rod ø{} m is not smaller than bore ø{} m",
+                        c.rod_m, c.bore_m
+                    ),
                 ));
             }
             if c.friction.static_n < c.friction.coulomb_n {
-                return Err(format!(
-                    "field `{p}.friction.static_n`: must be at least coulomb_n"
+                return Err(Invalid::at(
+                    format!("{p}.friction.static_n"),
+                    format!("must be at least coulomb_n"),
                 ));
             }
         }
@@ -211,9 +251,12 @@ impl Scene {
             .collect();
         for (name, signals) in &self.inputs {
             if !actuated.contains(name) {
-                return Err(format!(
-                    "field `inputs.{name}`: joint `{name}` has no actuator (actuated: {})",
-                    actuated.join(", ")
+                return Err(Invalid::at(
+                    format!("inputs.{name}"),
+                    format!(
+                        "joint `{name}` has no actuator (actuated: {})",
+                        actuated.join(", ")
+                    ),
                 ));
             }
             for (i, s) in signals.iter().enumerate() {
@@ -221,13 +264,14 @@ impl Scene {
                     let field = format!("inputs.{name}.{i}.{f}");
                     finite(v, &field)?;
                     if (f == "t_s" || f == "duration_s") && v < 0.0 {
-                        return Err(format!("field `{field}`: must not be negative, got {v}"));
+                        return Err(Invalid::at(field, format!("must not be negative, got {v}")));
                     }
                 }
                 if let Signal::Ramp { duration_s, .. } = s {
                     if *duration_s <= 0.0 {
-                        return Err(format!(
-                            "field `inputs.{name}.{i}.duration_s`: a ramp needs a positive duration, got {duration_s}"
+                        return Err(Invalid::at(
+                            format!("inputs.{name}.{i}.duration_s"),
+                            format!("a ramp needs a positive duration, got {duration_s}"),
                         ));
                     }
                 }
@@ -237,12 +281,12 @@ impl Scene {
     }
 
     /// Checks the pump ripple against the multibody rate.
-    fn validate_ripple(&self, model: &MachineModel) -> std::result::Result<(), String> {
+    fn validate_ripple(&self, model: &MachineModel) -> std::result::Result<(), Invalid> {
         let h = &self.hydraulics;
         if !(0.0..0.5).contains(&h.ripple_fraction) {
-            return Err(format!(
-                "field `hydraulics.ripple_fraction`: must be in [0, 0.5), got {}",
-                h.ripple_fraction
+            return Err(Invalid::at(
+                "hydraulics.ripple_fraction",
+                format!("must be in [0, 0.5), got {}", h.ripple_fraction),
             ));
         }
         positive(h.ripple_pistons, "hydraulics.ripple_pistons")?;
@@ -251,12 +295,10 @@ impl Scene {
         // frequency would alias into a slow, spurious force.
         let ripple_hz = h.supply().ripple_hz;
         if h.ripple_fraction > 0.0 && ripple_hz >= 0.5 * self.rates.physics_hz {
-            return Err(format!(
-                "field `hydraulics.ripple_pump_rpm`: the ripple at {ripple_hz} Hz ({} pistons at {} rpm) is at or above the multibody's Nyquist frequency {} Hz; raise rates.physics_hz",
+            return Err(Invalid::at("hydraulics.ripple_pump_rpm", format!("the ripple at {ripple_hz} Hz ({} pistons at {} rpm) is at or above the multibody's Nyquist frequency {} Hz; raise rates.physics_hz",
                 h.ripple_pistons,
                 h.ripple_pump_rpm,
-                0.5 * self.rates.physics_hz
-            ));
+                0.5 * self.rates.physics_hz)));
         }
         self.sensors
             .validate(model, self.rates.physics_hz, self.rates.control_hz)?;
@@ -264,12 +306,12 @@ impl Scene {
     }
 
     /// Checks the estimation, the controller slot, the path and the output frames.
-    fn validate_loops(&self, model: &MachineModel) -> std::result::Result<(), String> {
+    fn validate_loops(&self, model: &MachineModel) -> std::result::Result<(), Invalid> {
         let e = &self.estimation;
         if !(e.gma_gamma > 0.0 && e.gma_gamma <= 1.0) {
-            return Err(format!(
-                "field `estimation.gma_gamma`: must be in (0, 1], got {}",
-                e.gma_gamma
+            return Err(Invalid::at(
+                "estimation.gma_gamma",
+                format!("must be in (0, 1], got {}", e.gma_gamma),
             ));
         }
         for (v, f) in [
@@ -278,8 +320,9 @@ impl Scene {
             (e.bias_calibration_s, "bias_calibration_s"),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!(
-                    "field `estimation.{f}`: must be finite and not negative, got {v}"
+                return Err(Invalid::at(
+                    format!("estimation.{f}"),
+                    format!("must be finite and not negative, got {v}"),
                 ));
             }
         }
@@ -288,68 +331,79 @@ impl Scene {
             .resolved(has_chips, self.sensors.enabled)
             .contains(&e.feedback)
         {
-            return Err(format!(
-                "field `estimation.feedback`: `{}` is not among estimation.estimators",
-                e.feedback.name()
+            return Err(Invalid::at(
+                "estimation.feedback",
+                format!("`{}` is not among estimation.estimators", e.feedback.name()),
             ));
         }
         if let Some(c) = &self.control {
             if !self.inputs.is_empty() {
-                return Err(
-                    "field `control`: a controlled scene takes no open-loop `inputs`".into(),
-                );
+                return Err(Invalid::at(
+                    "control",
+                    "a controlled scene takes no open-loop `inputs`",
+                ));
             }
             c.validate(model)?;
         }
         if let Some(d) = &self.drive {
             if self.control.is_some() || !self.inputs.is_empty() {
-                return Err(
-                    "field `drive`: the drive's controller takes no `control` or `inputs`".into(),
-                );
+                return Err(Invalid::at(
+                    "drive",
+                    "the drive's controller takes no `control` or `inputs`",
+                ));
             }
             let j = model.joint_index(&d.joint).ok_or_else(|| {
-                format!(
-                    "field `drive.joint`: the machine has no joint `{}`",
-                    d.joint
+                Invalid::at(
+                    "drive.joint",
+                    format!("the machine has no joint `{}`", d.joint),
                 )
             })?;
             let stroke = model.joints[j].limits.map_or(f64::INFINITY, |l| l.1 - l.0);
             d.validate(stroke, self.hydraulics.supply_pressure_pa)?;
             let chips = self.sensors.chips(model);
             let Some(chip) = chips.iter().find(|c| c.name == d.accel_chip) else {
-                return Err(format!(
-                    "field `drive.accel_chip`: no MEMS chip `{}` in sensors.mems",
-                    d.accel_chip
+                return Err(Invalid::at(
+                    "drive.accel_chip",
+                    format!("no MEMS chip `{}` in sensors.mems", d.accel_chip),
                 ));
             };
             if !chip.axes.contains(&crate::sensors::Axis::Ax) {
-                return Err(format!(
-                    "field `drive.accel_chip`: chip `{}` has no `ax` axis (the one along the motion)",
-                    d.accel_chip
+                return Err(Invalid::at(
+                    "drive.accel_chip",
+                    format!(
+                        "chip `{}` has no `ax` axis (the one along the motion)",
+                        d.accel_chip
+                    ),
                 ));
             }
             let y0 = self.initial_positions(model)[j];
             if y0 >= d.window[1] * d.set_point_m {
-                return Err(format!(
-                    "field `initial.positions.{}`: the move starts at {y0} m, past the start of the h_b window ({} m)",
-                    d.joint,
-                    d.window[1] * d.set_point_m
+                return Err(Invalid::at(
+                    format!("initial.positions.{}", d.joint),
+                    format!(
+                        "the move starts at {y0} m, past the start of the h_b window ({} m)",
+                        d.window[1] * d.set_point_m
+                    ),
                 ));
             }
         }
         if let Some(w) = &self.wire {
             if self.control.is_some() || !self.inputs.is_empty() || self.drive.is_some() {
-                return Err(
-                    "field `wire`: the wire loop takes no `control`, `inputs` or `drive`".into(),
-                );
+                return Err(Invalid::at(
+                    "wire",
+                    "the wire loop takes no `control`, `inputs` or `drive`",
+                ));
             }
             let j = model.joint_index(&w.joint).ok_or_else(|| {
-                format!("field `wire.joint`: the machine has no joint `{}`", w.joint)
+                Invalid::at(
+                    "wire.joint",
+                    format!("the machine has no joint `{}`", w.joint),
+                )
             })?;
             if model.joints[j].kind != crate::model::JointKind::Prismatic {
-                return Err(format!(
-                    "field `wire.joint`: `{}` is not prismatic",
-                    w.joint
+                return Err(Invalid::at(
+                    "wire.joint",
+                    format!("`{}` is not prismatic", w.joint),
                 ));
             }
             let stroke = model.joints[j].limits.map_or(f64::INFINITY, |l| l.1 - l.0);
@@ -357,27 +411,31 @@ impl Scene {
         }
         if let Some(p) = &self.path {
             let boom = crate::control::kinematics::Boom2::from_model(model, &self.output.tip_frame)
-                .map_err(|e| format!("field `path`: {e}"))?;
+                .map_err(|e| Invalid::at("path", format!("{e}")))?;
             let path = crate::control::path::PathRef::new(p, boom)?;
             if path.end_s() > self.duration_s {
-                return Err(format!(
-                    "field `duration_s`: {} s ends before the path does ({:.2} s)",
-                    self.duration_s,
-                    path.end_s()
+                return Err(Invalid::at(
+                    "duration_s",
+                    format!(
+                        "{} s ends before the path does ({:.2} s)",
+                        self.duration_s,
+                        path.end_s()
+                    ),
                 ));
             }
             path.check_reachable(model, self.rates.control_hz)?;
         }
         if model.frame(&self.output.tip_frame).is_none() {
-            return Err(format!(
-                "field `output.tip_frame`: the machine has no link `{}`",
-                self.output.tip_frame
+            return Err(Invalid::at(
+                "output.tip_frame",
+                format!("the machine has no link `{}`", self.output.tip_frame),
             ));
         }
         if let Some(pj) = &self.output.plane_joint {
             if model.joint_index(pj).is_none() {
-                return Err(format!(
-                    "field `output.plane_joint`: the machine has no movable joint `{pj}`"
+                return Err(Invalid::at(
+                    "output.plane_joint",
+                    format!("the machine has no movable joint `{pj}`"),
                 ));
             }
         }
@@ -389,21 +447,22 @@ impl Scene {
 }
 
 /// `Err` naming `field` unless v is a positive finite number.
-fn positive(v: f64, field: &str) -> std::result::Result<(), String> {
+fn positive(v: f64, field: &str) -> std::result::Result<(), Invalid> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(format!(
-            "field `{field}`: must be a positive number, got {v}"
+        Err(Invalid::at(
+            field,
+            format!("must be a positive number, got {v}"),
         ))
     }
 }
 
 /// `Err` naming `field` unless v is finite.
-fn finite(v: f64, field: &str) -> std::result::Result<(), String> {
+fn finite(v: f64, field: &str) -> std::result::Result<(), Invalid> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(format!("field `{field}`: must be finite, got {v}"))
+        Err(Invalid::at(field, format!("must be finite, got {v}")))
     }
 }

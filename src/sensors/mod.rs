@@ -19,6 +19,7 @@ pub mod wire;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::error::Invalid;
 use crate::model::kinematics::BodyMotion;
 use crate::model::MachineModel;
 use encoder::{Encoder, EncoderSpec};
@@ -178,17 +179,19 @@ impl SensorsScene {
         model: &MachineModel,
         physics_hz: f64,
         control_hz: f64,
-    ) -> Result<(), String> {
+    ) -> Result<(), Invalid> {
         let rate = self.rate_hz.unwrap_or(control_hz);
         if !(rate.is_finite() && rate > 0.0) {
-            return Err(format!(
-                "field `sensors.rate_hz`: must be a positive number, got {rate}"
+            return Err(Invalid::at(
+                "sensors.rate_hz",
+                format!("must be a positive number, got {rate}"),
             ));
         }
         let ratio = physics_hz / rate;
         if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
-            return Err(format!(
-                "field `sensors.rate_hz`: {rate} Hz does not divide the physics rate {physics_hz} Hz"
+            return Err(Invalid::at(
+                "sensors.rate_hz",
+                format!("{rate} Hz does not divide the physics rate {physics_hz} Hz"),
             ));
         }
         for (o, what) in [(&self.accel, "accel"), (&self.gyro, "gyro")] {
@@ -200,8 +203,9 @@ impl SensorsScene {
             for (v, f) in positive {
                 if let Some(v) = v {
                     if !(v.is_finite() && v > 0.0) {
-                        return Err(format!(
-                            "field `sensors.{what}.{f}`: must be a positive finite number, got {v}"
+                        return Err(Invalid::at(
+                            format!("sensors.{what}.{f}"),
+                            format!("must be a positive finite number, got {v}"),
                         ));
                     }
                 }
@@ -217,8 +221,9 @@ impl SensorsScene {
             for (v, f) in non_negative {
                 if let Some(v) = v {
                     if !(v.is_finite() && v >= 0.0) {
-                        return Err(format!(
-                            "field `sensors.{what}.{f}`: must be finite and not negative, got {v}"
+                        return Err(Invalid::at(
+                            format!("sensors.{what}.{f}"),
+                            format!("must be finite and not negative, got {v}"),
                         ));
                     }
                 }
@@ -226,8 +231,9 @@ impl SensorsScene {
         }
         if let Some(l) = self.latency_s {
             if !(l.is_finite() && l >= 0.0) {
-                return Err(format!(
-                    "field `sensors.latency_s`: must be finite and not negative, got {l}"
+                return Err(Invalid::at(
+                    "sensors.latency_s",
+                    format!("must be finite and not negative, got {l}"),
                 ));
             }
         }
@@ -235,41 +241,49 @@ impl SensorsScene {
         if !(e.counts_per_rev.is_finite() && e.counts_per_rev > 0.0)
             || !(e.periods_per_rev.is_finite() && e.periods_per_rev > 0.0)
         {
-            return Err(
-                "field `sensors.encoder`: counts_per_rev and periods_per_rev must be positive"
-                    .into(),
-            );
+            return Err(Invalid::at(
+                "sensors.encoder",
+                "counts_per_rev and periods_per_rev must be positive",
+            ));
         }
         if !(e.interpolation_error_fraction.is_finite() && e.interpolation_error_fraction >= 0.0)
             || !e.accuracy_error_rad.is_finite()
         {
-            return Err(
-                "field `sensors.encoder`: error amplitudes must be finite and not negative".into(),
-            );
+            return Err(Invalid::at(
+                "sensors.encoder",
+                "error amplitudes must be finite and not negative",
+            ));
         }
         let mut names = std::collections::HashSet::new();
         for (i, c) in self.chips(model).iter().enumerate() {
             let f = format!("sensors.mems.{i}");
             if !names.insert(c.name.clone()) {
-                return Err(format!(
-                    "field `{f}.name`: sensor `{}` is defined twice",
-                    c.name
+                return Err(Invalid::at(
+                    format!("{f}.name"),
+                    format!("sensor `{}` is defined twice", c.name),
                 ));
             }
-            let frame = model
-                .frame(&c.link)
-                .ok_or_else(|| format!("field `{f}.link`: the machine has no link `{}`", c.link))?;
+            let frame = model.frame(&c.link).ok_or_else(|| {
+                Invalid::at(
+                    format!("{f}.link"),
+                    format!("the machine has no link `{}`", c.link),
+                )
+            })?;
             if c.position_m
                 .iter()
                 .chain(&c.rpy_rad)
                 .any(|v| !v.is_finite())
             {
-                return Err(format!(
-                    "field `{f}`: position and orientation must be finite"
+                return Err(Invalid::at(
+                    &f,
+                    format!("position and orientation must be finite"),
                 ));
             }
             if c.axes.is_empty() {
-                return Err(format!("field `{f}.axes`: sensor `{}` has no axes", c.name));
+                return Err(Invalid::at(
+                    format!("{f}.axes"),
+                    format!("sensor `{}` has no axes", c.name),
+                ));
             }
             // On the link: inside the bounding box of the link's shapes, widened by 0.2 m for
             // brackets (the paper's chips sit up to 0.12 m above the boom's top face).
@@ -292,9 +306,12 @@ impl SensorsScene {
                     local.norm() <= r && (0..3).all(|k| local[k] <= half[k] + 0.2)
                 });
                 if !inside {
-                    return Err(format!(
-                        "field `{f}.position_m`: {:?} m is off link `{}` (more than 0.2 m outside its geometry)",
-                        c.position_m, c.link
+                    return Err(Invalid::at(
+                        format!("{f}.position_m"),
+                        format!(
+                            "{:?} m is off link `{}` (more than 0.2 m outside its geometry)",
+                            c.position_m, c.link
+                        ),
                     ));
                 }
             }

@@ -26,10 +26,7 @@ use crate::sensors::SensorSuite;
 impl Sim {
     /// Builds the simulation at the scene's initial pose, in static equilibrium.
     pub fn new(scene: &Scene, model: MachineModel) -> Result<Sim> {
-        let input_err = |msg: String| Error::Scene {
-            file: scene.file.clone(),
-            msg,
-        };
+        let input_err = |msg: String| Error::scene_file(&scene.file, msg);
         let q0 = scene.initial_positions(&model);
         let gravity_w = Vector3::new(0.0, 0.0, -scene.physics.gravity_m_s2);
         let dt = 1.0 / scene.rates.physics_hz;
@@ -101,7 +98,8 @@ impl Sim {
         sim.q_ref = sim.q.clone();
         if let Some(p) = &scene.path {
             let boom = Boom2::from_model(&sim.model, &scene.output.tip_frame).map_err(input_err)?;
-            sim.path = Some(PathRef::new(p, boom).map_err(input_err)?);
+            let path = PathRef::new(p, boom).map_err(|e| Error::scene(&scene.file, e))?;
+            sim.path = Some(path);
         }
         sim.update_cylinder_kinematics();
         if sim.scene.hydraulics.enabled {

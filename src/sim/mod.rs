@@ -201,10 +201,13 @@ impl Sim {
     pub fn set_gains(&mut self, joint: usize, gains: Gains) -> Result<()> {
         match self.control.as_mut().map(|c| c.set_gains(joint, gains)) {
             Some(true) => Ok(()),
-            _ => Err(Error::Input(format!(
-                "set_gains: the scene `{}` has no joint controllers (no [control] table)",
-                self.scene.name
-            ))),
+            _ => Err(Error::experiment(
+                "set_gains",
+                format!(
+                    "the scene `{}` has no joint controllers (no [control] table)",
+                    self.scene.name
+                ),
+            )),
         }
     }
 

@@ -8,7 +8,7 @@ use crate::error::Error;
 pub const TIMELINE: &str = "sim_time";
 
 pub fn rr_err(e: impl std::fmt::Display) -> Error {
-    Error::Input(format!("rerun: {e}"))
+    Error::Recording(e.to_string())
 }
 
 pub fn v3(v: &Vector3<f64>) -> [f32; 3] {

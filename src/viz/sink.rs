@@ -115,9 +115,9 @@ impl RerunSink {
         };
         let (rec, result) = worker
             .join()
-            .map_err(|_| Error::Input("rerun: the recording thread panicked".into()))?;
+            .map_err(|_| Error::Recording("the recording thread panicked".into()))?;
         rec.flush_blocking()
-            .map_err(|e| Error::Input(format!("rerun: {e}")))?;
+            .map_err(|e| Error::Recording(e.to_string()))?;
         result
     }
 }

@@ -40,7 +40,10 @@ pub fn open_loop_recording(
             t_s,
             msg: format!("{context}: {msg}"),
         },
-        other => Error::Input(format!("{context}: {other}")),
+        other => Error::Experiment {
+            name: context.to_string(),
+            msg: other.to_string(),
+        },
     })?;
     Ok(rec)
 }
@@ -60,9 +63,10 @@ pub fn open_loop_machine(
         .map(|a| a.0)
         .collect();
     if joints.is_empty() {
-        return Err(Error::Input(format!(
-            "{command}: the machine has no actuated joint"
-        )));
+        return Err(Error::experiment(
+            command,
+            "the machine has no actuated joint",
+        ));
     }
     Ok((scene, model, joints))
 }

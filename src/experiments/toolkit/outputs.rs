@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Invalid, Result};
 use crate::scene::SceneSource;
 use crate::sim::Sim;
 use crate::telemetry::{Recording, Summary};
@@ -17,17 +17,20 @@ pub fn check_row_memory(source: &SceneSource, sim: &Sim) -> Result<()> {
     let columns = sim.columns().len() + sim.sensor_columns().len();
     let bytes = sim.total_ticks() as f64 * columns as f64 * std::mem::size_of::<f64>() as f64;
     if bytes > MAX_ROW_BYTES {
-        return Err(Error::Scene {
-            file: source.path.clone(),
-            msg: format!(
-                "field `duration_s`: {} s at {} Hz keeps {} rows of {columns} columns ({:.1} GB) in memory, more than the {:.0} GB a run may use; shorten the run or lower rates.control_hz",
+        return Err(Error::scene(
+            &source.path,
+            Invalid::at(
+                "duration_s",
+                format!(
+                "{} s at {} Hz keeps {} rows of {columns} columns ({:.1} GB) in memory, more than the {:.0} GB a run may use; shorten the run or lower rates.control_hz",
                 scene.duration_s,
                 scene.rates.control_hz,
                 sim.total_ticks(),
                 bytes / 1e9,
                 MAX_ROW_BYTES / 1e9
             ),
-        });
+            ),
+        ));
     }
     Ok(())
 }
@@ -85,7 +88,7 @@ pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: 
 pub fn write_outputs(dir: &Path, recording: &Recording, summary: &Summary) -> Result<()> {
     match write_outputs_all(dir, recording, summary).as_slice() {
         [] => Ok(()),
-        errors => Err(Error::Input(errors.join("; "))),
+        errors => Err(Error::Outputs(errors.to_vec())),
     }
 }
 

@@ -115,10 +115,10 @@ pub fn identify(
 ) -> Result<BTreeMap<String, JointIdentification>> {
     let (scene, model, joints) = open_loop_machine(source, sets, "identify")?;
     if !(opts.input > 0.0 && opts.input <= 1.0) {
-        return Err(Error::Input(format!(
-            "identify: --input {} must be in (0, 1]",
-            opts.input
-        )));
+        return Err(Error::experiment(
+            "identify",
+            format!("--input {} must be in (0, 1]", opts.input),
+        ));
     }
     let t_on = 0.1;
     let after_halt = 1.2;
@@ -148,17 +148,17 @@ pub fn identify(
             let qs: Vec<f64> = sel.iter().map(|&n| q[n]).collect();
             k[i] = slope(&ts, &qs) / u;
             if !(k[i].is_finite() && k[i] > 0.0) {
-                return Err(Error::Input(format!(
-                    "identify `{joint}`: the joint does not follow the valve (velocity gain {:.3e} rad/s from input {u}); check the valve sign, the cylinder and the load",
+                return Err(Error::experiment("identify", format!("`{joint}`: the joint does not follow the valve (velocity gain {:.3e} rad/s from input {u}); check the valve sign, the cylinder and the load",
                     k[i]
                 )));
             }
             // The halt: the oscillation after the valve closes (skip the spool's closing).
             halts[i] =
                 halt_oscillation(&t, &qd, t_on + opts.open_s + 0.02, 1.0).ok_or_else(|| {
-                    Error::Input(format!(
-                        "identify `{joint}`: no oscillation found after the halt from input {u}"
-                    ))
+                    Error::experiment(
+                        "identify",
+                        format!("`{joint}`: no oscillation found after the halt from input {u}"),
+                    )
                 })?;
         }
         out.insert(

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::control::loops::{LoopChannel, WireSignal};
 use crate::control::wire::WireControl;
-use crate::error::{Error, Result};
+use crate::error::{Error, Invalid, Result};
 use crate::model::MachineModel;
 use crate::numerics::arx::{fit_arx, fit_percent, xcorr, Arx};
 use crate::scene::{self, Scene, SceneSource};
@@ -24,10 +24,12 @@ pub fn run_sampled(
     model: MachineModel,
     signals: &[WireSignal],
 ) -> Result<Vec<Vec<f64>>> {
-    let w = scene
-        .wire
-        .as_ref()
-        .ok_or_else(|| Error::Input("not a draw-wire scene (no [wire] table)".into()))?;
+    let w = scene.wire.as_ref().ok_or_else(|| {
+        Error::scene(
+            &scene.file,
+            Invalid::msg("not a draw-wire scene (no [wire] table)"),
+        )
+    })?;
     let step = (w.sample_s * scene.rates.control_hz).round() as usize;
     let mut sim = Sim::new(scene, model)?;
     let mut rec = Recording::default();
@@ -89,20 +91,20 @@ impl Record {
 pub fn record(source: &SceneSource, sets: &[String]) -> Result<Record> {
     let (scene, model) = scene::load(source, sets)?;
     let Some(w) = &scene.wire else {
-        return Err(Error::Input(format!(
-            "{}: not a draw-wire scene (no [wire] table)",
-            source.path.display()
-        )));
+        return Err(Error::scene(
+            &source.path,
+            Invalid::msg("not a draw-wire scene (no [wire] table)"),
+        ));
     };
     let (hold_kp, center_m) = match &w.control {
         WireControl::Multisine {
             hold_kp, center_m, ..
         } => (*hold_kp, *center_m),
         _ => {
-            return Err(Error::Input(format!(
-                "{}: field `wire.control`: identification needs kind = \"multisine\"",
-                source.path.display()
-            )))
+            return Err(Error::scene(
+                &source.path,
+                Invalid::at("wire.control", "identification needs kind = \"multisine\""),
+            ))
         }
     };
     let ts = w.sample_s;
