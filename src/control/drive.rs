@@ -19,7 +19,7 @@ use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::pid::{AntiWindup, Derivative, Pid, PidGains};
-use crate::error::Invalid;
+use crate::error::{Error, Invalid};
 
 /// The simplified drive model inside the controller (eqs. 5–12), SI units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -430,8 +430,8 @@ impl Rybarczyk {
     }
 
     /// One control tick at time t: the rod accelerometer's reading (m/s², along the motion)
-    /// and the reference sensor's (m, only logged). Returns the valve command, or why the
-    /// compensation cannot be applied (h_b outside what the calibration covered, or a
+    /// and the reference sensor's (m, only logged). Returns the valve command, or (a
+    /// numerical error at `t_s`) why the compensation cannot be applied (h_b outside what the calibration covered, or a
     /// corrected set point outside the stroke).
     pub fn update(
         &mut self,
@@ -439,7 +439,7 @@ impl Rybarczyk {
         accel_raw: f64,
         ref_position_m: f64,
         dt: f64,
-    ) -> Result<f64, String> {
+    ) -> Result<f64, Error> {
         self.ref_position_m = ref_position_m;
         if t_s < self.scene.start_s {
             self.offset_sum += accel_raw;
@@ -474,17 +474,23 @@ impl Rybarczyk {
             self.phase = 2;
             if let (true, Some(c)) = (self.scene.compensation, &self.scene.coefficients) {
                 if !c.covers(self.h_b) {
-                    return Err(format!(
+                    return Err(Error::Numerical {
+                        t_s,
+                        msg: format!(
                         "drive: h_b = {:.4} m/s lies outside the calibrated range [{:.4}, {:.4}] m/s; recalibrate (`boomlab calibrate-compensation`) for this pressure, set point and start",
                         self.h_b, c.h_b_range[0], c.h_b_range[1]
-                    ));
+                    ),
+                    });
                 }
                 let x = c.c_a(self.h_b) * c.c_u(u_set) * u_set;
                 if !(x > 0.0 && x < self.scene.model.stroke_m) {
-                    return Err(format!(
+                    return Err(Error::Numerical {
+                        t_s,
+                        msg: format!(
                         "drive: the corrected set point x = {x:.4} m lies outside the stroke (0, {}) m",
                         self.scene.model.stroke_m
-                    ));
+                    ),
+                    });
                 }
                 self.set_point_m = x;
             }

@@ -133,7 +133,7 @@ impl ControlScene {
             }
         }
         if self.gains == GainPreset::Tuned {
-            let t = tuned_gains()?;
+            let t = tuned_gains().map_err(|e| Invalid::at("control.gains", e.to_string()))?;
             for j in &model.joints {
                 if !t.values().all(|m| m.contains_key(&j.name)) {
                     return Err(Invalid::at(

@@ -6,6 +6,7 @@
 //! cos φ2 = (x² + y² − l1² − l2²)/(2 l1 l2), φ2 = −acos(·),
 //! φ1 = atan2(y, x) − atan2(l2 sin φ2, l1 + l2 cos φ2).
 
+use crate::error::Invalid;
 use crate::model::{JointKind, MachineModel};
 
 /// The planar two-link geometry.
@@ -19,22 +20,27 @@ pub struct Boom2 {
 impl Boom2 {
     /// From a machine whose first two joints are revolute about parallel x axes, the tilt joint on
     /// link 1's y axis and the tip frame on link 2's y axis (the HIAB URDF's convention).
-    pub fn from_model(model: &MachineModel, tip_frame: &str) -> Result<Boom2, String> {
+    pub fn from_model(model: &MachineModel, tip_frame: &str) -> Result<Boom2, Invalid> {
         if model.joints.len() != 2 || model.joints.iter().any(|j| j.kind == JointKind::Prismatic) {
-            return Err(
-                "the path controller needs a two-link boom with two revolute joints".into(),
-            );
+            return Err(Invalid::msg(
+                "the path controller needs a two-link boom with two revolute joints",
+            ));
         }
         let t = model.joints[1].x_pj.translation.vector;
         let tip = model
             .frame(tip_frame)
-            .ok_or_else(|| format!("no tip frame `{tip_frame}`"))?;
+            .ok_or_else(|| Invalid::at("output.tip_frame", format!("no frame `{tip_frame}`")))?;
         if tip.body != model.joints[1].child_body {
-            return Err(format!("tip frame `{tip_frame}` is not on the second link"));
+            return Err(Invalid::at(
+                "output.tip_frame",
+                format!("`{tip_frame}` is not on the second link"),
+            ));
         }
         let p = tip.x_bf.translation.vector;
         if t.x.abs() > 1e-9 || t.z.abs() > 1e-9 || p.x.abs() > 1e-9 || p.z.abs() > 1e-9 {
-            return Err("the joints and the tip must lie on the links' y axes".into());
+            return Err(Invalid::msg(
+                "the joints and the tip must lie on the links' y axes",
+            ));
         }
         Ok(Boom2 { l1: t.y, l2: p.y })
     }

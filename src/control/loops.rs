@@ -8,6 +8,7 @@ use crate::control::drive::Rybarczyk;
 use crate::control::joint::Controller;
 use crate::control::presets::Gains;
 use crate::control::wire::WireLoop;
+use crate::error::Error;
 use crate::estimation::JointEstimate;
 
 /// The drive controller's telemetry, in its row order.
@@ -122,8 +123,8 @@ pub struct DriveOutcome {
 /// A controller in the simulation's one controller slot.
 pub trait ControlLoop: std::fmt::Debug + Send {
     /// One control tick: sets `u[j]` (normalised, ±1 expected) for each joint it commands now
-    /// and leaves the others alone; an `Err` stops the run at this tick with the message.
-    fn update(&mut self, input: &LoopInput, u: &mut [Option<f64>]) -> Result<(), String>;
+    /// and leaves the others alone; an `Err` (a numerical error at this tick) stops the run.
+    fn update(&mut self, input: &LoopInput, u: &mut [Option<f64>]) -> Result<(), Error>;
     /// The telemetry columns the controller adds to every row.
     fn channels(&self) -> &'static [LoopChannel] {
         &[]
@@ -168,7 +169,7 @@ impl JointLoop {
 }
 
 impl ControlLoop for JointLoop {
-    fn update(&mut self, input: &LoopInput, u: &mut [Option<f64>]) -> Result<(), String> {
+    fn update(&mut self, input: &LoopInput, u: &mut [Option<f64>]) -> Result<(), Error> {
         if input.t_s >= self.engage_s {
             self.controller
                 .update(input.q_ref, input.fb, input.dt_s, &mut self.u_joint);
@@ -206,7 +207,7 @@ pub struct DriveLoop {
 }
 
 impl ControlLoop for DriveLoop {
-    fn update(&mut self, input: &LoopInput, u: &mut [Option<f64>]) -> Result<(), String> {
+    fn update(&mut self, input: &LoopInput, u: &mut [Option<f64>]) -> Result<(), Error> {
         let accel = input.chips.get(self.chip).map_or(0.0, |c| c[0]);
         let reference = input.positions[self.reference];
         let v = self.drive.update(input.t_s, accel, reference, input.dt_s)?;
@@ -248,7 +249,7 @@ pub struct WireLoopSlot {
 }
 
 impl ControlLoop for WireLoopSlot {
-    fn update(&mut self, input: &LoopInput, u: &mut [Option<f64>]) -> Result<(), String> {
+    fn update(&mut self, input: &LoopInput, u: &mut [Option<f64>]) -> Result<(), Error> {
         let v = self.wire.update(input.t_s, input.positions[self.sensor]);
         u[self.wire.joint] = Some(v);
         Ok(())

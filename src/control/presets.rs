@@ -5,6 +5,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::Error;
+
 /// Gains found for one joint and one feedback source.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TunedJoint {
@@ -58,9 +60,12 @@ impl GainPreset {
 pub const TUNED_GAINS_TEXT: &str = include_str!("../../scenes/presets/tuned_gains.toml");
 
 /// The `tuned` preset as (source → joint → gains).
-pub fn tuned_gains() -> Result<TunedGains, String> {
-    toml::from_str(TUNED_GAINS_TEXT)
-        .map_err(|e| format!("scenes/presets/tuned_gains.toml: {}", e.message()))
+pub fn tuned_gains() -> Result<TunedGains, Error> {
+    toml::from_str(TUNED_GAINS_TEXT).map_err(|e| Error::Scene {
+        file: "scenes/presets/tuned_gains.toml".into(),
+        field: None,
+        msg: e.message().to_string(),
+    })
 }
 
 /// Gains of one joint.

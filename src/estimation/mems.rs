@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
 
+use crate::error::Invalid;
 use crate::estimation::types::{
     EstimationScene, Estimator, EstimatorInput, EstimatorKind, JointEstimate,
 };
@@ -418,10 +419,10 @@ pub fn build(
     s: &SensorSuite,
     control_hz: f64,
     sensor_lag_s: f64,
-) -> Result<Box<dyn Estimator>, String> {
+) -> Result<Box<dyn Estimator>, Invalid> {
     let sensors = Some(s);
 
-    let geo = MemsGeometry::new(model, s)?;
+    let geo = MemsGeometry::new(model, s).map_err(|m| Invalid::at("estimation.estimators", m))?;
     // The gyro path's delay: a second-order Butterworth's DC group delay √2/(2π f_c)
     // plus the transport latency.
     let lag_s = if scene.lag_compensation {

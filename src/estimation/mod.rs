@@ -22,6 +22,7 @@ mod encoder;
 mod mems;
 mod types;
 
+use crate::error::Invalid;
 use crate::model::MachineModel;
 use crate::numerics::filters::{dead_zone, Gma};
 use crate::sensors::SensorSuite;
@@ -30,7 +31,7 @@ pub use encoder::{EncoderEstimator, Truth};
 pub use mems::{MemsEstimator, MemsKfEstimator};
 pub use types::{EstimationScene, Estimator, EstimatorInput, EstimatorKind, JointEstimate};
 
-/// Builds an estimator by name.
+/// Builds an estimator by name; a refusal names `estimation.estimators`.
 pub fn build(
     kind: EstimatorKind,
     scene: &EstimationScene,
@@ -38,9 +39,14 @@ pub fn build(
     sensors: Option<&SensorSuite>,
     control_hz: f64,
     sensor_lag_s: f64,
-) -> Result<Box<dyn Estimator>, String> {
+) -> Result<Box<dyn Estimator>, Invalid> {
     let need = |name: &str| {
-        sensors.ok_or_else(|| format!("estimator `{name}` needs sensors (sensors.enabled = false)"))
+        sensors.ok_or_else(|| {
+            Invalid::at(
+                "estimation.estimators",
+                format!("estimator `{name}` needs sensors (sensors.enabled = false)"),
+            )
+        })
     };
     let n = model.joints.len();
     Ok(match kind {

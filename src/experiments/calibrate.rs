@@ -257,8 +257,12 @@ pub fn case_scene(
     set_point_m: f64,
     compensation: bool,
     c: &Compensation,
-) -> std::result::Result<(String, String), String> {
-    let mut doc: toml::Table = toml::from_str(base_text).map_err(|e| e.to_string())?;
+) -> Result<(String, String)> {
+    let bad = |e: &dyn std::fmt::Display| Error::Data {
+        what: "calibrate-compensation: the base scene".into(),
+        msg: e.to_string(),
+    };
+    let mut doc: toml::Table = toml::from_str(base_text).map_err(|e| bad(&e))?;
     let name = format!(
         "linear_comp_u{:.0}_p{:.0}_{}",
         set_point_m * 1e3,
@@ -302,7 +306,7 @@ pub fn case_scene(
     );
     drive.insert("coefficients".into(), toml::Value::Table(coef));
     doc.insert("drive".into(), toml::Value::Table(drive));
-    let body = toml::to_string_pretty(&doc).map_err(|e| e.to_string())?;
+    let body = toml::to_string_pretty(&doc).map_err(|e| bad(&e))?;
     Ok((name, body))
 }
 
@@ -319,8 +323,7 @@ pub fn write_case_scenes(dir: &Path, base_text: &str, c: &Compensation) -> Resul
     for u in CASE_SET_POINTS_M {
         for p in CASE_PRESSURES_PA {
             for on in [false, true] {
-                let (name, body) = case_scene(base_text, p, u, on, c)
-                    .map_err(|e| Error::experiment("calibrate-compensation", e))?;
+                let (name, body) = case_scene(base_text, p, u, on, c)?;
                 let path = dir.join(format!("{name}.toml"));
                 let text = format!(
                     "# Written by `boomlab calibrate-compensation --write-scenes` from the linear-drive\n# base scene (scenes/linear_drive.toml, documented there): u = {:.0} mm, p0 = {:.0} MPa,\n# set-point compensation {} (Rybarczyk eq. 2), c_a and c_u fitted on the simulated stand.\n{body}",

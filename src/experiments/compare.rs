@@ -91,7 +91,7 @@ pub struct EnvelopeCell {
 /// `tune` found and each Ka of [`ENVELOPE_KA`] on both joints, whether the run is stable (see
 /// [`path_run`]) and its max e_c.
 pub fn envelope(source: &SceneSource) -> Result<Vec<EnvelopeCell>> {
-    let tuned = tuned_gains().map_err(|e| Error::experiment("compare", e))?;
+    let tuned = tuned_gains()?;
     let (base, model) = scene::load(source, &[])?;
     let mut cells = Vec::new();
     for (feedback, joints) in &tuned {

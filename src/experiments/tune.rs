@@ -72,7 +72,7 @@ impl StepRig {
             .joint_index(joint)
             .ok_or_else(|| Error::experiment("tune", format!("no joint `{joint}`")))?;
         let centre = Boom2::from_model(model, &base.output.tip_frame)
-            .map_err(|e| Error::experiment("tune", e))?
+            .map_err(|e| Error::experiment("tune", e.to_string()))?
             .inverse(pose)
             .ok_or_else(|| Error::experiment("tune", format!("pose {pose:?} is out of reach")))?;
         let sc = base.patched(model, |sc| {

@@ -27,6 +27,8 @@
 
 mod params;
 
+use crate::error::Invalid;
+
 pub use params::{
     CushionParams, CylinderParams, FluidParams, FrictionParams, SupplyParams, ValveParams, LPM,
 };
@@ -369,7 +371,7 @@ impl Actuator {
         &self,
         force_n: f64,
         low_pressure_pa: f64,
-    ) -> Result<(f64, f64), String> {
+    ) -> Result<(f64, f64), Invalid> {
         let (pa, pb) = if force_n >= 0.0 {
             (
                 (force_n + low_pressure_pa * self.area_b_m2) / self.area_a_m2,
@@ -383,12 +385,15 @@ impl Actuator {
         };
         let relief = self.supply.relief_pressure_pa;
         if pa > relief || pb > relief {
-            return Err(format!(
+            return Err(Invalid::at(
+                "hydraulics.relief_pressure_pa",
+                format!(
                 "holding {} kN needs p_A = {} MPa, p_B = {} MPa, above the relief setting {} MPa",
                 crate::error::num(force_n / 1e3, 1),
                 crate::error::num(pa / 1e6, 2),
                 crate::error::num(pb / 1e6, 2),
                 crate::error::num(relief / 1e6, 2)
+            ),
             ));
         }
         Ok((pa, pb))

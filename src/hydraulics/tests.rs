@@ -377,7 +377,7 @@ fn equilibrium_pressures_produce_the_requested_force() {
         assert!(pa == 2e6 || pb == 2e6);
     }
     let err = a.equilibrium_pressures(200e3, 2e6).unwrap_err();
-    assert!(err.contains("relief"), "{err}");
+    assert!(err.to_string().contains("relief"), "{err}");
 }
 
 #[test]

@@ -411,7 +411,7 @@ impl Scene {
         }
         if let Some(p) = &self.path {
             let boom = crate::control::kinematics::Boom2::from_model(model, &self.output.tip_frame)
-                .map_err(|e| Invalid::at("path", format!("{e}")))?;
+                .map_err(|e| Invalid::at("path", e.to_string()))?;
             let path = crate::control::path::PathRef::new(p, boom)?;
             if path.end_s() > self.duration_s {
                 return Err(Invalid::at(

@@ -13,7 +13,7 @@ use crate::control::kinematics::Boom2;
 use crate::control::loops::{ControlLoop, DriveLoop, JointLoop, WireLoopSlot};
 use crate::control::path::PathRef;
 use crate::control::wire::WireLoop;
-use crate::error::{num, Error, Result};
+use crate::error::{num, Error, Invalid, Result};
 use crate::estimation::{self, Feedback, JointEstimate};
 use crate::hydraulics::{Actuator, ActuatorState, CylinderForce};
 use crate::model::{JointKind, MachineModel};
@@ -97,13 +97,15 @@ impl Sim {
         };
         sim.q_ref = sim.q.clone();
         if let Some(p) = &scene.path {
-            let boom = Boom2::from_model(&sim.model, &scene.output.tip_frame).map_err(input_err)?;
+            let boom = Boom2::from_model(&sim.model, &scene.output.tip_frame)
+                .map_err(|e| Error::scene(&scene.file, e))?;
             let path = PathRef::new(p, boom).map_err(|e| Error::scene(&scene.file, e))?;
             sim.path = Some(path);
         }
         sim.update_cylinder_kinematics();
         if sim.scene.hydraulics.enabled {
-            sim.check_step_stability().map_err(input_err)?;
+            sim.check_step_stability()
+                .map_err(|e| Error::scene(&scene.file, e))?;
         }
         if scene.sensors.enabled {
             let suite = SensorSuite::new(
@@ -139,7 +141,7 @@ impl Sim {
                 scene.rates.control_hz,
                 lag,
             )
-            .map_err(|m| input_err(format!("field `estimation.estimators`: {m}")))?;
+            .map_err(|e| Error::scene(&scene.file, e))?;
             sim.estimators.push(e);
         }
         sim.feedback_index = kinds
@@ -254,7 +256,7 @@ impl Sim {
             let (pa, pb) = a
                 .act
                 .equilibrium_pressures(forces[c], low)
-                .map_err(|e| format!("actuator `{}` at the initial pose: {e}", a.name))?;
+                .map_err(|e| format!("actuator `{}` at the initial pose: {}", a.name, e.msg))?;
             a.state.pa_pa = pa;
             a.state.pb_pa = pb;
             a.force = a.act.force(&a.state, a.length_m, 0.0);
@@ -266,7 +268,7 @@ impl Sim {
     /// cylinder (stiffest over its stroke, against the joint's inertia at the initial pose) must
     /// keep ω·dt < 1 for the staggered coupling, and the pressure ODE's fastest rate (the
     /// laminar flow gain of a fully open valve into the smallest chamber) λ·h < 2.5 for RK4.
-    fn check_step_stability(&self) -> std::result::Result<(), String> {
+    fn check_step_stability(&self) -> std::result::Result<(), Invalid> {
         let m = self.model.mass_matrix(&self.q);
         let dt = self.physics.dt();
         let h = dt / self.scene.rates.hydraulic_substeps as f64;
@@ -283,11 +285,14 @@ impl Sim {
             let r = cylinder_arm(&self.model, &self.physics, a, a.joint);
             let omega = r.abs() * (k / m[(a.joint, a.joint)]).sqrt();
             if omega * dt >= 1.0 {
-                return Err(format!(
-                    "rates.physics_hz: actuator `{}` has an oil-spring mode at {omega:.0} rad/s; the {:.2} ms step needs physics_hz ≥ {:.0}",
-                    a.name,
-                    dt * 1e3,
-                    omega.ceil()
+                return Err(Invalid::at(
+                    "rates.physics_hz",
+                    format!(
+                        "actuator `{}` has an oil-spring mode at {omega:.0} rad/s; the {:.2} ms step needs physics_hz ≥ {:.0}",
+                        a.name,
+                        dt * 1e3,
+                        omega.ceil()
+                    ),
                 ));
             }
             let v_min = act.cyl.dead_volume_a_m3.min(act.cyl.dead_volume_b_m3);
@@ -319,11 +324,14 @@ impl Sim {
                     .max_by(|x, y| x.0.total_cmp(&y.0))
                     .map(|p| p.1.clone())
                     .unwrap_or_default();
-                return Err(format!(
-                    "rates.hydraulic_substeps: actuator `{}` has pressure dynamics at {lambda:.3e} 1/s (mostly from {cause}); RK4 needs substeps of at most {:.3e} ms (now {:.3} ms)",
-                    a.name,
-                    2.5 / lambda * 1e3,
-                    h * 1e3
+                return Err(Invalid::at(
+                    "rates.hydraulic_substeps",
+                    format!(
+                        "actuator `{}` has pressure dynamics at {lambda:.3e} 1/s (mostly from {cause}); RK4 needs substeps of at most {:.3e} ms (now {:.3} ms)",
+                        a.name,
+                        2.5 / lambda * 1e3,
+                        h * 1e3
+                    ),
                 ));
             }
         }

@@ -306,9 +306,7 @@ impl Sim {
                 chips,
                 positions: &self.position_readings,
             };
-            control
-                .update(&input, &mut self.u_joint)
-                .map_err(|msg| Error::Numerical { t_s: self.t_s, msg })?;
+            control.update(&input, &mut self.u_joint)?;
             for (k, a) in self.actuators.iter().enumerate() {
                 if let Some(v) = self.u_joint[a.joint] {
                     cmd[k] = v;
