@@ -93,7 +93,7 @@ bore_m = 0.040
 rod_m = 0.025
 stroke_m = 0.25
 [actuators.rod.cylinder.valve]
-nominal_flow_m3_s = 5.0e-4   # 30 l/min (Parker VCD, REFERENCE §2)
+nominal_flow_m3_s = 5.0e-4   # 30 l/min (Parker VCD, Rybarczyk Sect. 5)
 [[inputs.rod]]
 kind = "constant"
 value = 0.2

@@ -1,22 +1,22 @@
 <?xml version="1.0"?>
 <!--
   HIAB 031 two-link hydraulic boom, as in Honkakorpi, Vihonen, Mattila, "MEMS-based State Feedback
-  Control of Multi-Body Hydraulic Manipulator" (shared/seeds/002_…, Fig. 3 and Sect. III).
+  Control of Multi-Body Hydraulic Manipulator" (Honkakorpi, Vihonen & Mattila, Fig. 3 and Sect. III).
 
   Frames (paper, Sect. II.A and Fig. 1): world Z up; each joint origin at the joint centre; each link
   lies along its own +y axis; joints rotate about +x. Angle 0 = link 1 horizontal and link 2 in line
   with link 1, so the joint angles are the paper's phi1 (lift) and phi2 (tilt). A positive angle
   raises the link (+y towards +z). The knuckle configuration has phi2 < 0 (jib below the lift boom).
 
-  Figures and their sources (REFERENCE.md = shared/REFERENCE.md):
-  - l1 = 1.6 m, l2 = 1.65 m, payload 475 kg: paper Fig. 3 (REFERENCE §1).
-  - link masses 160 / 140 kg (the cylinders' masses lumped in): REFERENCE §7 set A, inside the
-    25–55 kg boom-part masses plus cylinders of the public HIAB XS 031 model (REFERENCE §5).
+  Figures and their sources:
+  - l1 = 1.6 m, l2 = 1.65 m, payload 475 kg: paper Fig. 3.
+  - link masses 160 / 140 kg (the cylinders' masses lumped in): this project's feasibility study of the boom (set A), inside the
+    25–55 kg boom-part masses plus cylinders of the public HIAB XS 031 model (Petrović & Mattila 2022, HydraulicManipulatorVDC).
   - inertias: solid boxes of the visual size with those masses, I = m/12 (a^2 + b^2).
   - payload inertia: a 475 kg steel cube, side (475/7850)^(1/3) = 0.392 m, I = m s^2 / 6.
-  - column 307 kg: REFERENCE §5 (the base is fixed; its mass does not enter the dynamics).
+  - column 307 kg: Petrović & Mattila 2022 (the base is fixed; its mass does not enter the dynamics).
   - lift-joint height 1.2 m above the column foot: a plausible column height, not from the paper.
-  - cylinder anchors: REFERENCE §7 set A (derived there from a feasibility model that meets
+  - cylinder anchors: the feasibility study's set A (derived there from a feasibility model that meets
     Table I; treated as a start, calibrated in the `identify` command).
       lift: base pin 0.456 m out, 0.290 m below joint 1; rod pin 1.13 m along link 1.
       tilt: base pin 0.328 m behind, 0.038 m below joint 2 on link 1; rod pin 1.06 m along link 2.

@@ -1,7 +1,8 @@
 <?xml version="1.0"?>
 <!--
-  A linear electrohydraulic drive on a test stand (Rybarczyk, shared/seeds/000_…, Sects. 3 and 5):
-  a cylinder of 250 mm stroke, piston ø40 / rod ø25 mm (REFERENCE §2), horizontal, the rod along +x.
+  A linear electrohydraulic drive on a test stand (Rybarczyk, "Application of the MEMS Accelerometer as the
+  Position Sensor in Linear Electrohydraulic Drive", Sects. 3 and 5):
+  a cylinder of 250 mm stroke, piston ø40 / rod ø25 mm (its "A = 25 mm, aA = 40 mm"), horizontal, the rod along +x.
   The prismatic joint `rod` is the piston position from the fully retracted end (m).
   Moving mass 15 kg: piston and ø25 rod (≈2 kg), a carriage on linear guides (≈12 kg) and the
   BNO055 housing and its bracket (≈1 kg): plausible, the paper gives no mass.

@@ -1,5 +1,6 @@
 //! Rybarczyk's linear electrohydraulic drive positioned with a MEMS accelerometer on its rod
-//! (`../shared/seeds/000_…`, REFERENCE §2).
+//! (Rybarczyk, "Application of the MEMS Accelerometer as the Position Sensor in Linear
+//! Electrohydraulic Drive", Sensors).
 //!
 //! The position loop is closed on a simplified model of the drive inside the controller, not on
 //! the drive: a PID drives the model's position `y_m` to the set point, and the same command

@@ -6,7 +6,8 @@
 //!   - link rate ω_i = gyro_x − b̂_i (b̂ from a standstill average at the start), joint rate
 //!     φ̇_i = ω_i − ω_{i−1} (eq. 2);
 //!   - link angular acceleration from the accelerometer pair at p and p¹ with the full offset
-//!     Δ = p¹ − p (REFERENCE §1 note): a(p¹) − a(p) = α × Δ + ω × (ω × Δ), i.e. in the link frame
+//!     Δ = p¹ − p (the paper's Fig. 3 offsets are not along y alone:
+//!     p1¹ − p1 = [0, 1.12, −0.07] m): a(p¹) − a(p) = α × Δ + ω × (ω × Δ), i.e. in the link frame
 //!     Δa_y = −α Δ_z − ω² Δ_y, Δa_z = α Δ_y − ω² Δ_z, solved for α by least squares over the
 //!     axes present; joint acceleration φ̈_i = α_i − α_{i−1} (eqs. 7–8);
 //!   - inclination from gravity once the estimated linear acceleration v̂ at p is removed

@@ -1,7 +1,7 @@
 //! Valve-controlled hydraulic cylinders: the hydraulic circuit, with no physics-engine types.
 //!
 //! Per cylinder (after Project Chrono's `ChHydraulicActuator` and the HIAB XS 031 model of
-//! Petrović & Mattila, REFERENCE §5), the state is spool position x, spool rate, and the chamber
+//! Petrović & Mattila 2022, the HydraulicManipulatorVDC model), the state is spool position x, spool rate, and the chamber
 //! pressures p_A (piston side) and p_B (rod side), gauge, Pa:
 //!
 //! * 4/3 critical-centre servo valve, normalised spool x ∈ [−1, 1], second order

@@ -12,7 +12,7 @@ pub const LPM: f64 = 1.0e-3 / 60.0;
 pub struct SupplyParams {
     /// Constant supply pressure (Pa). Paper, Sect. III: 19.0 MPa.
     pub supply_pressure_pa: f64,
-    /// Tank (return) pressure (Pa). REFERENCE §7 set A: 0.59 MPa (§5 uses 1 MPa).
+    /// Tank (return) pressure (Pa). This project's feasibility study (set A): 0.59 MPa; Petrović & Mattila 2022 use 1 MPa.
     pub tank_pressure_pa: f64,
     /// Cylinder-port relief setting (Pa): a plausible 2 MPa above supply, not from the paper.
     pub relief_pressure_pa: f64,
@@ -55,7 +55,8 @@ impl Default for SupplyParams {
 #[derive(Clone, Debug, PartialEq)]
 pub struct FluidParams {
     /// Effective bulk modulus of oil, hoses and cylinder at high pressure (Pa).
-    /// REFERENCE §5: 800 MPa (HIAB XS 031 model); §7 sets 0.765 and 1.13 GPa. Calibrated to
+    /// Petrović & Mattila 2022: 800 MPa (HIAB XS 031 model); this project's feasibility
+    /// study: 0.765 and 1.13 GPa. Calibrated to
     /// 0.9 GPa so that the halt test gives the paper's ω_n ≈ 18 rad/s (see `identify`).
     pub bulk_modulus_pa: f64,
     /// Pressure scale over which entrained air softens the oil near p_min (Pa); 0 = constant β.
@@ -96,12 +97,12 @@ pub struct ValveParams {
     pub nominal_dp_pa: f64,
     /// Small-signal spool bandwidth (Hz). Paper Sect. III: 100 Hz for a ±5 % input.
     pub bandwidth_hz: f64,
-    /// Spool damping ratio. REFERENCE §5: 0.707.
+    /// Spool damping ratio. Petrović & Mattila 2022: 0.707.
     pub damping: f64,
     /// Spool slew limit (normalised stroke per second): full stroke in 20 ms, in the range of
     /// NG10 servo-solenoid valves; well above the 31/s that ±5 % at 100 Hz needs.
     pub slew_rate_per_s: f64,
-    /// Laminar transition pressure drop (Pa). REFERENCE §5 (Chrono): 2 bar.
+    /// Laminar transition pressure drop (Pa). Project Chrono's hydraulic circuit (after Rahikainen et al. 2020): 2 bar.
     pub laminar_dp_pa: f64,
 }
 
@@ -122,7 +123,7 @@ impl Default for ValveParams {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct FrictionParams {
-    /// Coulomb (sliding) friction (N). REFERENCE §5: 4000 N; §7 set A 2.25–3.3 kN. Calibrated
+    /// Coulomb (sliding) friction (N). Petrović & Mattila 2022: 4000 N; this project's feasibility study 2.25–3.3 kN. Calibrated
     /// to 2000 N so that the halt test gives the paper's δ_n ≈ 0.05 (Coulomb friction is what
     /// damps the halt oscillation; see `identify`).
     pub coulomb_n: f64,
@@ -131,9 +132,9 @@ pub struct FrictionParams {
     pub static_n: f64,
     /// Stribeck velocity (m/s): how fast friction falls from static to Coulomb.
     pub stribeck_velocity_m_s: f64,
-    /// Viscous friction (N s/m). REFERENCE §5: 3000 N s/m.
+    /// Viscous friction (N s/m). Petrović & Mattila 2022: 3000 N s/m.
     pub viscous_n_s_m: f64,
-    /// Velocity of the tanh smoothing through zero (m/s). REFERENCE §7: ≈ 7–8 mm/s, the most
+    /// Velocity of the tanh smoothing through zero (m/s). This project's feasibility study: ≈ 7–8 mm/s, the most
     /// sensitive parameter (F_C / v_t acts as a large damper near rest).
     pub smoothing_velocity_m_s: f64,
 }
@@ -195,9 +196,9 @@ pub struct CushionParams {
     pub length_m: f64,
     /// Cushion damping reached at the very end when moving into it (N s/m): plausible.
     pub damping_n_s_m: f64,
-    /// Stiffness of the mechanical stop beyond the stroke (N/m). REFERENCE §5: 1e7 N/m.
+    /// Stiffness of the mechanical stop beyond the stroke (N/m). Project Chrono's hydraulic circuit: 1e7 N/m.
     pub stop_stiffness_n_m: f64,
-    /// Damping of the mechanical stop (N s/m). REFERENCE §5: 5e3 N s/m.
+    /// Damping of the mechanical stop (N s/m). Project Chrono's hydraulic circuit: 5e3 N s/m.
     pub stop_damping_n_s_m: f64,
 }
 
@@ -221,13 +222,13 @@ pub struct CylinderParams {
     /// Rod diameter (m). Paper Sect. III: ø45 mm.
     pub rod_m: f64,
     /// A through rod (double-rod cylinder): both chambers have the annulus area. The draw-wire
-    /// paper's actuator model (seeds/001_…, eqs. 2–5: one area A, the load pressure P_L) is
+    /// paper's actuator model (the draw-wire paper, eqs. 2–5: one area A, the load pressure P_L) is
     /// such a symmetric cylinder.
     #[serde(default)]
     pub double_rod: bool,
     /// Stroke (m). Paper Sect. III: 545 mm. Must match the stroke the URDF joint limits imply.
     pub stroke_m: f64,
-    /// Dead volume of the piston-side chamber and its hose (m³). REFERENCE §5: 3–5 L; §7 ≈ 2.75 L.
+    /// Dead volume of the piston-side chamber and its hose (m³). Petrović & Mattila 2022: 3–5 L; this project's feasibility study ≈ 2.75 L.
     pub dead_volume_a_m3: f64,
     /// Dead volume of the rod-side chamber and its hose (m³).
     pub dead_volume_b_m3: f64,

@@ -67,7 +67,7 @@ pub struct Scene {
     #[serde(default)]
     pub drive: Option<crate::control::drive::DriveScene>,
     /// A draw-wire sensor on a prismatic joint and the loop at its sample rate
-    /// (identification excitation or PID; seeds/001_…).
+    /// (identification excitation or PID; the draw-wire paper, "Application of draw wire sensor in position tracking of electro hydraulic actuator system").
     #[serde(default)]
     pub wire: Option<crate::control::wire::WireScene>,
     #[serde(default)]

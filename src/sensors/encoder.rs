@@ -23,7 +23,7 @@ pub struct EncoderSpec {
     /// Amplitude of the interpolation error as a fraction of one signal period (±1 %).
     pub interpolation_error_fraction: f64,
     /// Amplitude of the slow (once-per-revolution) accuracy error (rad); the ROD 4xx class is
-    /// about ±1/20 of a period ≈ 6.3e-5 rad (REFERENCE §4, unverified); 0 = off.
+    /// about ±1/20 of a period ≈ 6.3e-5 rad (Heidenhain ROD 4xx catalogue, from memory, unverified); 0 = off.
     pub accuracy_error_rad: f64,
 }
 

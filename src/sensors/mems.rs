@@ -11,7 +11,7 @@
 //! 6. saturation at the range, quantisation at the LSB;
 //! 7. transport latency, in whole samples.
 //!
-//! Defaults are SCC1300-D02-like (REFERENCE §4). Every chip draws from its own ChaCha stream,
+//! Defaults are SCC1300-D02-like (Murata SCC1300-D02 data sheet; the HIAB paper, Sect. III). Every chip draws from its own ChaCha stream,
 //! keyed by the scene seed and the sensor's name, so adding a sensor changes no other's noise.
 
 use rand::SeedableRng;
@@ -64,7 +64,7 @@ impl AxisErrors {
         }
     }
 
-    /// SCC1300-D02-like accelerometer axis (REFERENCE §4; paper Sect. III).
+    /// SCC1300-D02-like accelerometer axis (Murata SCC1300-D02 data sheet; HIAB paper Sect. III).
     pub fn scc1300_accel() -> Self {
         AxisErrors {
             // Residuals after the installation calibration the paper implies (its inclination
@@ -81,12 +81,12 @@ impl AxisErrors {
             // SCC2230 family: 7 mg rms in 60 Hz (first-order, ENBW 94 Hz) → 0.72 mg/√Hz.
             noise_density: 0.72e-3 * G0,
             bandwidth_hz: 30.0, // paper Sect. III
-            lsb: G0 / 1800.0,   // 1800 LSB/g (REFERENCE §4)
+            lsb: G0 / 1800.0,   // 1800 LSB/g (SCC1300-D02 data sheet)
             range: 2.0 * G0,    // ±2 g
         }
     }
 
-    /// SCC1300-D02-like x-axis gyro (REFERENCE §4; paper Sect. III).
+    /// SCC1300-D02-like x-axis gyro (Murata SCC1300-D02 data sheet; HIAB paper Sect. III).
     pub fn scc1300_gyro() -> Self {
         let dps = std::f64::consts::PI / 180.0;
         AxisErrors {
@@ -172,7 +172,7 @@ impl MemsErrors {
 }
 
 impl MemsErrors {
-    /// BNO055-like chip (Rybarczyk's linear drive, REFERENCE §2 and §4): its BMA280
+    /// BNO055-like chip (Rybarczyk's linear drive, Sect. 5; Bosch BMA280 and BNO055 data sheets): its BMA280
     /// accelerometer at ±2 g (14 bit: 4096 LSB/g) with the 62.5 Hz low-pass (one of the
     /// selectable bandwidths, `sensors.accel.bandwidth_hz`), its BMG160 gyro.
     pub fn bno055() -> Self {
