@@ -320,6 +320,23 @@ impl SensorsScene {
     }
 }
 
+/// One `sensors.csv` column: a chip's axis or a joint's encoder, measured or the true value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SensorChannel {
+    Time,
+    /// Chip `chip` (the scene's order), one axis; `truth`: the ideal reading, else the measured.
+    Chip {
+        chip: usize,
+        axis: Axis,
+        truth: bool,
+    },
+    /// The encoder on joint `joint`; `truth`: the true angle.
+    Encoder {
+        joint: usize,
+        truth: bool,
+    },
+}
+
 /// A placed chip.
 #[derive(Clone, Debug)]
 pub struct PlacedChip {
@@ -476,18 +493,50 @@ impl SensorSuite {
 
     /// `sensors.csv` column names.
     pub fn columns(&self, model: &MachineModel) -> Vec<String> {
-        let mut c = vec!["t".to_string()];
-        for chip in &self.chips {
-            for a in &chip.spec.axes {
-                c.push(format!("{}_{}", chip.spec.name, a.name()));
-                c.push(format!("{}_{}_true", chip.spec.name, a.name()));
+        self.channels(model.joints.len())
+            .iter()
+            .map(|c| self.channel_name(c, model))
+            .collect()
+    }
+
+    /// The `sensors.csv` row's channels, in the order [`SensorSuite::fill_row`] writes them.
+    pub fn channels(&self, joints: usize) -> Vec<SensorChannel> {
+        let mut c = vec![SensorChannel::Time];
+        for (i, chip) in self.chips.iter().enumerate() {
+            for &axis in &chip.spec.axes {
+                for truth in [false, true] {
+                    c.push(SensorChannel::Chip {
+                        chip: i,
+                        axis,
+                        truth,
+                    });
+                }
             }
         }
-        for j in &model.joints {
-            c.push(format!("{}_enc", j.name));
-            c.push(format!("{}_enc_true", j.name));
+        for joint in 0..joints {
+            for truth in [false, true] {
+                c.push(SensorChannel::Encoder { joint, truth });
+            }
         }
         c
+    }
+
+    /// A channel's column name: `t`, `<chip>_<axis>[_true]`, `<joint>_enc[_true]`.
+    pub fn channel_name(&self, ch: &SensorChannel, model: &MachineModel) -> String {
+        let truth = |t: bool| if t { "_true" } else { "" };
+        match *ch {
+            SensorChannel::Time => "t".into(),
+            SensorChannel::Chip {
+                chip,
+                axis,
+                truth: t,
+            } => {
+                format!("{}_{}{}", self.chips[chip].spec.name, axis.name(), truth(t))
+            }
+            SensorChannel::Encoder { joint, truth: t } => {
+                format!("{}_enc{}", model.joints[joint].name, truth(t))
+            }
+        }
     }
 
     /// One `sensors.csv` row.

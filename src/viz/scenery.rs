@@ -3,6 +3,7 @@
 use nalgebra::Isometry3;
 
 use super::convert::{entity_name, v3};
+use super::series::{sensor_series, Series};
 use crate::model::MachineModel;
 use crate::sim::{BodyPoint, Sim};
 use crate::telemetry::{Channel, Quantity};
@@ -37,6 +38,8 @@ pub struct Scenery {
     /// The desired tip path in world coordinates (path runs).
     pub(super) path_w: Option<Vec<[f32; 3]>>,
     pub(super) tip: BodyPoint,
+    /// Where each `sensors.csv` column is plotted.
+    pub(super) sensor_series: Vec<Option<Series>>,
     /// The angle channel of each joint.
     pub(super) q_channels: Vec<Channel>,
 }
@@ -93,6 +96,17 @@ impl Scenery {
                     .collect()
             })
             .unwrap_or_default();
+        let joints: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
+        let sensor_series = sim
+            .sensors()
+            .map(|s| {
+                let chips: Vec<String> = s.chips.iter().map(|c| c.spec.name.clone()).collect();
+                s.channels(joints.len())
+                    .iter()
+                    .map(|c| sensor_series(c, &chips, &joints))
+                    .collect()
+            })
+            .unwrap_or_default();
         let (o, h, up) = sim.boom_plane();
         let path_w = sim.path().map(|p| {
             p.points
@@ -110,6 +124,7 @@ impl Scenery {
             path_w,
             tip: sim.tip_point(),
             q_channels,
+            sensor_series,
             model,
         }
     }

@@ -3,6 +3,7 @@
 
 use super::convert::entity_name;
 use crate::control::loops::{DriveSignal, LoopChannel, WireSignal};
+use crate::sensors::SensorChannel;
 use crate::telemetry::{Channel, CylinderSignal, Quantity};
 
 /// Where a telemetry or sensor column goes: entity path and the factor to its plotted unit.
@@ -112,16 +113,15 @@ pub fn telemetry_series(ch: &Channel, joints: &[String]) -> Option<Series> {
     }
 }
 
-/// Maps a `sensors.csv` column (`<sensor>_<axis>` or `<sensor>_<axis>_true`) to its entity.
-pub fn sensor_series(col: &str) -> Option<Series> {
-    if col == "t" {
-        return None;
-    }
-    let (base, kind) = match col.strip_suffix("_true") {
-        Some(b) => (b, "true"),
-        None => (col, "measured"),
+/// Maps a `sensors.csv` channel to its entity `sensors/<sensor>/<axis>/{measured,true}` (an
+/// encoder's axis is `enc`); `chips` and `joints` are the chips' and the joints' names.
+pub fn sensor_series(ch: &SensorChannel, chips: &[String], joints: &[String]) -> Option<Series> {
+    let kind = |truth: bool| if truth { "true" } else { "measured" };
+    let (sensor, axis, kind) = match *ch {
+        SensorChannel::Time => return None,
+        SensorChannel::Chip { chip, axis, truth } => (&chips[chip], axis.name(), kind(truth)),
+        SensorChannel::Encoder { joint, truth } => (&joints[joint], "enc", kind(truth)),
     };
-    let (sensor, axis) = base.rsplit_once('_')?;
     Some(Series {
         entity: format!(
             "sensors/{}/{}/{kind}",

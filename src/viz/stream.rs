@@ -11,7 +11,7 @@ use rerun::{RecordingStream, TimeColumn};
 
 use super::convert::{color, frame_along, quat, rr_err, transform, v3, TIMELINE};
 use super::scenery::Scenery;
-use super::series::{group_series, sensor_series, telemetry_series, Group};
+use super::series::{group_series, telemetry_series, Group};
 use crate::control::loops::{DriveSignal, LoopChannel, WireSignal};
 use crate::error::Result;
 use crate::model::ShapeKind;
@@ -367,9 +367,8 @@ impl Streamer {
         self.log_static()
     }
 
-    fn begin_sensors(&mut self, columns: &[String]) -> Result<()> {
-        let series: Vec<_> = columns.iter().map(|c| sensor_series(c)).collect();
-        self.sensor_groups = group_series(&series);
+    fn begin_sensors(&mut self, _columns: &[String]) -> Result<()> {
+        self.sensor_groups = group_series(&self.scenery.sensor_series);
         self.log_series_names(&self.sensor_groups)
     }
 
