@@ -138,8 +138,8 @@ fn code_only(text: &str) -> String {
     while let Some(a) = out.find("#[cfg(test)]") {
         let after = &out[a..];
         let Some(brace) = after.find('{') else { break };
-        let head = &after[..brace];
-        if !head.contains("mod ") {
+        let head = after[..brace]["#[cfg(test)]".len()..].trim_start();
+        if !head.starts_with("mod ") && !head.starts_with("pub mod ") {
             out.replace_range(a..a + "#[cfg(test)]".len(), "");
             continue;
         }
@@ -289,8 +289,15 @@ fn imports(file: &Path, code: &str) -> Vec<Vec<String>> {
                 end = i + ch.len_utf8();
             }
             for p in expand(&rest[..end]) {
+                // `super::super::…`: each further `super` goes one module up.
                 let mut full = base.clone();
-                full.extend(p);
+                for seg in p {
+                    if seg == "super" {
+                        full.pop();
+                    } else {
+                        full.push(seg);
+                    }
+                }
                 out.push(full);
             }
         }
@@ -474,6 +481,17 @@ fn a_planted_cycle_fails() {
             && bad.iter().any(|b| b.contains("higher layer")),
         "{bad:?}"
     );
+}
+
+#[test]
+fn a_planted_import_through_super_super_fails() {
+    // From the toolkit two levels up is the experiments module; its sibling is an experiment.
+    let mut real = repo_tree();
+    real.get_mut(Path::new("src/experiments/toolkit/path.rs"))
+        .unwrap()
+        .push_str("\nuse super::super::tune::StepRig;\n");
+    let bad = violations(&real);
+    assert!(bad.iter().any(|b| b.contains("the toolkit's")), "{bad:?}");
 }
 
 #[test]

@@ -4,6 +4,24 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use boomlab::experiments::allan::{allan_experiment, AllanAxis};
+
+/// The axis to record.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Axis {
+    /// The z accelerometer of a level chip (reads +g).
+    Az,
+    /// The x gyro.
+    Gx,
+}
+
+impl From<Axis> for AllanAxis {
+    fn from(a: Axis) -> Self {
+        match a {
+            Axis::Az => AllanAxis::Az,
+            Axis::Gx => AllanAxis::Gx,
+        }
+    }
+}
 use boomlab::Error;
 
 use super::source;
@@ -14,7 +32,7 @@ pub struct Args {
     pub scene: Option<PathBuf>,
     /// Axis to record.
     #[arg(long, value_enum, default_value = "az")]
-    pub axis: AllanAxis,
+    pub axis: Axis,
     /// Recorded time (s) [default: 20000 for az, 400000 for gx]; the floor needs about
     /// 20× the bias correlation time, and the gyro's lies under its white noise until ~2000 s.
     #[arg(long)]
@@ -31,12 +49,15 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
     let src = source(&a.scene)?;
-    let r = allan_experiment(&src, &a.overrides.sets, a.axis, a.duration, a.rate, &a.out)?;
-    let unit = if a.axis == AllanAxis::Az {
-        "m/s²"
-    } else {
-        "rad/s"
-    };
+    let r = allan_experiment(
+        &src,
+        &a.overrides.sets,
+        a.axis.into(),
+        a.duration,
+        a.rate,
+        &a.out,
+    )?;
+    let unit = if a.axis == Axis::Az { "m/s²" } else { "rad/s" };
     println!(
         "{:?}: {} s at {} Hz, {} points written to {}",
         a.axis,

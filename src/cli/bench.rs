@@ -4,6 +4,28 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use boomlab::experiments::bench::{bench, BenchSink};
+
+/// What the timed runs write to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Sink {
+    /// Nothing: no rows are built.
+    Null,
+    /// The rows kept in memory, as `boomlab run --no-record` does before writing the CSV.
+    Rows,
+    /// The rows kept and streamed to a Rerun `.rrd` file (in the temp folder), as `boomlab run`
+    /// does by default.
+    Rerun,
+}
+
+impl From<Sink> for BenchSink {
+    fn from(s: Sink) -> Self {
+        match s {
+            Sink::Null => BenchSink::Null,
+            Sink::Rows => BenchSink::Rows,
+            Sink::Rerun => BenchSink::Rerun,
+        }
+    }
+}
 use boomlab::Error;
 
 use super::{print_json, source};
@@ -23,14 +45,14 @@ pub struct Args {
     pub plant: bool,
     /// What the runs write to: nothing, the rows in memory, or also a Rerun file.
     #[arg(long, value_enum, default_value = "null")]
-    pub sink: BenchSink,
+    pub sink: Sink,
     #[command(flatten)]
     pub overrides: super::SetArgs,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
     let src = source(&a.scene)?;
-    let r = bench(&src, &a.overrides.sets, a.repeat, a.sink, a.plant)?;
+    let r = bench(&src, &a.overrides.sets, a.repeat, a.sink.into(), a.plant)?;
     if a.json {
         print_json(&r);
     } else {

@@ -35,10 +35,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
-    let mut sets = a.sets;
-    if let Some(seed) = a.seed {
-        sets.insert(0, format!("seed={seed}"));
-    }
+    let sets = a.sets;
     let gains = match a.gains.as_str() {
         "tuned" => GainPreset::Tuned,
         "paper" => GainPreset::Paper,
@@ -59,7 +56,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let report = compare_experiment(gains, a.out.as_deref(), &sets)?;
+    let report = compare_experiment(gains, a.out.as_deref(), &sets, a.seed)?;
     let rows = &report.rows;
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));

@@ -154,7 +154,7 @@ impl ControlScene {
 #[derive(Clone, Debug)]
 pub struct Controller {
     pub kind: ControllerKind,
-    pub gains: Vec<Gains>,
+    gains: Vec<Gains>,
     sign: Vec<f64>,
     pid: Vec<Pid>,
     delayed: Vec<f64>,
@@ -190,6 +190,11 @@ impl Controller {
             delayed: vec![0.0; n],
             delay: scene.delay_samples == 1,
         }
+    }
+
+    /// The gains per joint.
+    pub fn gains(&self) -> &[Gains] {
+        &self.gains
     }
 
     /// Replaces joint `j`'s gains (false if there is no such joint).

@@ -185,7 +185,7 @@ impl ControlLoop for JointLoop {
     }
 
     fn gains(&self) -> Option<Vec<Gains>> {
-        Some(self.controller.gains.clone())
+        Some(self.controller.gains().to_vec())
     }
 
     fn non_finite(&self, joint: &str, f: &JointEstimate) -> String {

@@ -31,11 +31,6 @@ fn default_start() -> f64 {
     1.0
 }
 
-/// The paper's default path (the control issue): a 0.8 m square in the boom plane.
-pub fn paper_path() -> Vec<[f64; 2]> {
-    vec![[1.8, 0.4], [2.6, 0.4], [2.6, 1.2], [1.8, 1.2], [1.8, 0.4]]
-}
-
 /// The rest-to-rest quintic of eqs. (20)–(21) and its first two derivatives in τ.
 pub fn quintic(tau: f64) -> (f64, f64, f64) {
     let t = tau.clamp(0.0, 1.0);

@@ -17,7 +17,7 @@ use crate::numerics::allan::{allan_deviation, fit_bias_instability};
 use crate::scene::{self, SceneSource};
 use crate::sensors::mems::{MemsChip, MemsErrors, G0};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AllanAxis {
     /// The z accelerometer of a level chip (reads +g).

@@ -14,7 +14,7 @@ use crate::telemetry::{NullSink, Recording};
 use crate::viz::{self, RecordOptions, RerunSink, Scenery};
 
 /// What the timed runs write to.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BenchSink {
     /// Nothing: no rows are built.

@@ -171,20 +171,17 @@ pub fn calibrate(source: &SceneSource, opts: &CalibrationOptions) -> Result<Cali
         return Err(Error::experiment("calibrate-compensation", "needs at least 4 distinct pressures, 2 distinct set points and 1 repeat (a cubic c_a, a linear c_u)"));
     }
     let (base, model) = scene::load(source, &opts.sets)?;
-    {
-        let scene = &base;
-        if let Some(d) = &scene.drive {
-            let j = model.joint_index(&d.joint).expect("validated");
-            let y0 = scene.initial_positions(&model)[j];
-            if y0.abs() > 1e-3 {
-                return Err(Error::scene(
+    if let Some(d) = &base.drive {
+        let j = model.joint_index(&d.joint).expect("validated");
+        let y0 = base.initial_positions(&model)[j];
+        if y0.abs() > 1e-3 {
+            return Err(Error::scene(
                     &source.path,
                     Invalid::at(
                         format!("initial.positions.{}", d.joint),
                         format!("calibrate-compensation starts homed at the retracted end (0), not at {y0} m"),
                     ),
                 ));
-            }
         }
     }
     let mut moves = Vec::new();

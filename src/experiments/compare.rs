@@ -128,15 +128,6 @@ fn feedback_kind(name: &str) -> Result<EstimatorKind> {
     }
 }
 
-/// Whether the user's `--set`s give control gains of their own: then only those replace the
-/// preset's (the base scene's own Kp are dropped, as `--set control.kp={}` before them would).
-fn keeps_kp(base_sets: &[String], joint: &str) -> bool {
-    base_sets.iter().any(|s| {
-        let key = s.split_once('=').map_or(s.as_str(), |k| k.0).trim();
-        key == "control" || key == "control.kp" || key == format!("control.kp.{joint}")
-    })
-}
-
 /// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`).
 ///
 /// With `out`, each run's `telemetry.csv`, `sensors.csv` and `summary.json` are written to
@@ -148,18 +139,28 @@ pub fn compare(
     table_i: &[JointFigures],
     out: Option<&Path>,
     base_sets: &[String],
+    seed: Option<u64>,
 ) -> Result<Vec<CompareRow>> {
-    let (base, model) = scene::load(source, base_sets)?;
-    // The base scene's own P gains would replace the preset's: only the Kp that the caller's
-    // sets give are kept.
+    // The base scene's own P gains would replace the preset's: its `control.kp` is emptied
+    // before the caller's sets, so that a gain set there does replace the preset's.
+    let clear_kp = |t: &mut toml::Table| {
+        let control = t
+            .entry("control")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if let toml::Value::Table(c) = control {
+            c.insert("kp".into(), toml::Value::Table(toml::Table::new()));
+        }
+    };
+    let (base, model) = scene::load_prepared(source, clear_kp, base_sets)?;
+    let base = match seed {
+        Some(seed) => base.patched(&model, |s| s.seed = seed)?,
+        None => base,
+    };
     let kp: BTreeMap<String, f64> = base
         .control
         .as_ref()
         .map(|c| c.kp.clone())
-        .unwrap_or_default()
-        .into_iter()
-        .filter(|(j, _)| keeps_kp(base_sets, j))
-        .collect();
+        .unwrap_or_default();
     let ka = base
         .control
         .as_ref()
@@ -241,6 +242,7 @@ pub fn compare_experiment(
     gains: GainPreset,
     out: Option<&Path>,
     base_sets: &[String],
+    seed: Option<u64>,
 ) -> Result<CompareReport> {
     let ids = table_i::identify(
         &SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
@@ -252,7 +254,7 @@ pub fn compare_experiment(
         .filter_map(|j| ids.get(*j).map(|i| i.figures.clone()))
         .collect();
     let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
-    let rows = compare(&src, gains, &table_i, out, base_sets)?;
+    let rows = compare(&src, gains, &table_i, out, base_sets, seed)?;
     let report = CompareReport {
         gains: gains.name().into(),
         rows,

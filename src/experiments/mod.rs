@@ -5,6 +5,7 @@
 pub mod allan;
 pub mod bench;
 pub mod calibrate;
+pub mod check;
 pub mod compare;
 pub mod freqresp;
 pub mod identify;

@@ -15,7 +15,7 @@ use crate::viz::{self, RecordOptions, RerunSink, Scenery};
 pub struct RunOptions {
     /// Output folder (default `runs/<scene name>/`).
     pub out_dir: Option<PathBuf>,
-    /// Overrides the scene's seed.
+    /// Overrides the scene's seed (after the `--set`s).
     pub seed: Option<u64>,
     /// `KEY=VALUE` overrides.
     pub sets: Vec<String>,
@@ -42,11 +42,11 @@ pub struct RunOutcome {
 
 /// Loads, runs and writes a scene. `Err` means bad input (nothing was simulated).
 pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> {
-    let mut sets = opts.sets.clone();
-    if let Some(seed) = opts.seed {
-        sets.insert(0, format!("seed={seed}"));
-    }
-    let (scene, model) = scene::load(source, &sets)?;
+    let (scene, model) = scene::load(source, &opts.sets)?;
+    let scene = match opts.seed {
+        Some(seed) => scene.patched(&model, |s| s.seed = seed)?,
+        None => scene,
+    };
     let out_dir = opts
         .out_dir
         .clone()

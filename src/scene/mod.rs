@@ -263,10 +263,21 @@ impl Default for Output {
 
 /// Parses and checks a scene against its machine; returns the scene and the machine model.
 pub fn load(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineModel)> {
+    load_prepared(source, |_| {}, sets)
+}
+
+/// [`load`] with a typed change of the parsed document before the user's `--set`s (which may
+/// then override it): e.g. a base scene's table cleared for an experiment's own.
+pub fn load_prepared(
+    source: &SceneSource,
+    prepare: impl FnOnce(&mut toml::Table),
+    sets: &[String],
+) -> Result<(Scene, MachineModel)> {
     let scene_err = |msg: String| Error::scene_file(&source.path, msg);
-    let mut value: toml::Value = toml::from_str::<toml::Table>(&source.text)
-        .map(toml::Value::Table)
+    let mut table = toml::from_str::<toml::Table>(&source.text)
         .map_err(|e| scene_err(format!("not valid TOML: {}", one_line(e.message()))))?;
+    prepare(&mut table);
+    let mut value = toml::Value::Table(table);
     apply_overrides(&mut value, sets)?;
     let mut scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();

@@ -150,7 +150,7 @@ impl Sim {
             .expect("validated feedback");
         sim.estimator_kinds = kinds;
         sim.estimates = vec![vec![JointEstimate::default(); n]; sim.estimators.len()];
-        sim.control = sim.build_control(&input_err)?;
+        sim.control = sim.build_control()?;
         sim.position_readings = vec![0.0; sim.positions.len()];
         sim.update_reference();
         sim.columns = sim.make_columns();
@@ -165,10 +165,7 @@ impl Sim {
 
     /// The controller slot: the boom's joint controllers, Rybarczyk's drive controller or the
     /// draw-wire loop (the scene allows at most one), with the position sensors they read.
-    fn build_control(
-        &mut self,
-        input_err: &dyn Fn(String) -> Error,
-    ) -> Result<Option<Box<dyn ControlLoop>>> {
+    fn build_control(&mut self) -> Result<Option<Box<dyn ControlLoop>>> {
         let n = self.model.joints.len();
         if let Some(c) = &self.scene.control {
             let controller = Controller::new(c, &self.model, self.scene.estimation.feedback);
@@ -182,10 +179,10 @@ impl Sim {
                 .iter()
                 .find(|a| a.joint == j)
                 .ok_or_else(|| {
-                    input_err(format!(
-                        "field `drive.joint`: `{}` has no cylinder",
-                        d.joint
-                    ))
+                    Error::scene(
+                        &self.scene.file,
+                        Invalid::at("drive.joint", format!("`{}` has no cylinder", d.joint)),
+                    )
                 })?;
             // The model's valve: the flow the real valve gives the unloaded cylinder at the
             // nominal supply, where p_A A = p_B a A and Q_B = a Q_A give

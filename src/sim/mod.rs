@@ -138,11 +138,6 @@ impl Sim {
         self.physics_steps
     }
 
-    /// Physics steps per control tick.
-    pub fn steps_per_tick(&self) -> usize {
-        self.steps_per_tick
-    }
-
     /// The true joint coordinates, rates and accelerations (rad or m, per joint): ground truth,
     /// for scoring; a controller sees [`Sim::feedback`].
     pub fn q(&self) -> &[f64] {
@@ -287,6 +282,21 @@ impl Sim {
     /// One control tick: hold `u` (one per actuator) where the controller slot does not
     /// command the joint, emit the row at the tick's start, step.
     pub fn tick(&mut self, u: &[f64], sink: &mut dyn Sink) -> Result<()> {
+        if u.len() != self.actuators.len() {
+            return Err(Error::experiment(
+                "tick",
+                format!(
+                    "{} valve inputs for {} actuators ({})",
+                    u.len(),
+                    self.actuators.len(),
+                    self.actuators
+                        .iter()
+                        .map(|a| a.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
         self.estimate();
         let mut cmd = std::mem::take(&mut self.cmd);
         cmd.clear();

@@ -11,12 +11,14 @@ use crate::telemetry::Recording;
 /// The scene with its controller, path, stand loops and inputs removed: the machine, its
 /// hydraulics, sensors and initial pose stay.
 pub fn open_loop_scene(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineModel)> {
-    let (mut scene, model) = scene::load(source, sets)?;
-    scene.control = None;
-    scene.path = None;
-    scene.drive = None;
-    scene.wire = None;
-    scene.inputs.clear();
+    let (scene, model) = scene::load(source, sets)?;
+    let scene = scene.patched(&model, |s| {
+        s.control = None;
+        s.path = None;
+        s.drive = None;
+        s.wire = None;
+        s.inputs.clear();
+    })?;
     Ok((scene, model))
 }
 

@@ -1,0 +1,60 @@
+//! `boomlab check`: a scene (with its machine, stroke geometry and initial equilibrium) or a
+//! URDF validated without running it.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::model::urdf;
+use crate::scene::{self, SceneSource};
+use crate::sim::Sim;
+
+/// What a file that passed the check holds.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Checked {
+    Urdf {
+        robot: String,
+        bodies: usize,
+        joints: Vec<String>,
+        frames: usize,
+    },
+    Scene {
+        name: String,
+        duration_s: f64,
+        control_hz: f64,
+        physics_hz: f64,
+        actuators: Vec<String>,
+    },
+}
+
+/// Checks a `.urdf` (overrides refused) or a scene with its overrides: a scene is loaded and
+/// its simulation built (the equilibrium solved), nothing is run.
+pub fn check(file: &Path, sets: &[String]) -> Result<Checked> {
+    let is_urdf = file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    if is_urdf {
+        if let Some(k) = sets.first() {
+            return Err(Error::Urdf {
+                file: file.to_path_buf(),
+                msg: format!("--set {k}: overrides apply to scenes, not to a URDF"),
+            });
+        }
+        let m = urdf::load_file(file)?;
+        return Ok(Checked::Urdf {
+            robot: m.name.clone(),
+            bodies: m.bodies.len(),
+            joints: m.joints.iter().map(|j| j.name.clone()).collect(),
+            frames: m.frames.len(),
+        });
+    }
+    let src = SceneSource::from_file(file)?;
+    let (scene, model) = scene::load(&src, sets)?;
+    let sim = Sim::new(&scene, model)?;
+    Ok(Checked::Scene {
+        actuators: sim.actuators().iter().map(|a| a.name.clone()).collect(),
+        name: scene.name,
+        duration_s: scene.duration_s,
+        control_hz: scene.rates.control_hz,
+        physics_hz: scene.rates.physics_hz,
+    })
+}
