@@ -125,7 +125,7 @@ pub fn freqresp(
     opts: &FreqRespOptions,
 ) -> Result<BTreeMap<String, Sweep>> {
     let (scene, model, joints) = open_loop_machine(source, sets, "freqresp")?;
-    let bad = |msg: String| Err(Error::experiment("freqresp", format!("{msg}")));
+    let bad = |msg: String| Err(Error::experiment("freqresp", msg.to_string()));
     if !(opts.amplitude > 0.0 && opts.bias >= 0.0 && opts.amplitude + opts.bias <= 1.0) {
         return bad(format!(
             "--amplitude {} and --bias {} must be > 0 and ≥ 0 with a sum of at most 1",

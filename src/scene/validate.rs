@@ -240,7 +240,7 @@ impl Scene {
             if c.friction.static_n < c.friction.coulomb_n {
                 return Err(Invalid::at(
                     format!("{p}.friction.static_n"),
-                    format!("must be at least coulomb_n"),
+                    "must be at least coulomb_n".to_string(),
                 ));
             }
         }

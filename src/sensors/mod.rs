@@ -276,7 +276,7 @@ impl SensorsScene {
             {
                 return Err(Invalid::at(
                     &f,
-                    format!("position and orientation must be finite"),
+                    "position and orientation must be finite".to_string(),
                 ));
             }
             if c.axes.is_empty() {
