@@ -63,3 +63,40 @@ pub fn fit_bias_instability(curve: &[(f64, f64)], n_fit: f64, duration_s: f64) -
     }
     0.618 * best.1.sqrt() / 0.664
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ramp_has_the_allan_deviation_of_a_rate_ramp() {
+        // Rule (IEEE Std 952): a drift at rate R gives σ(τ) = R τ / √2, and a constant none.
+        let (r, tau0) = (0.3, 0.05);
+        let y: Vec<f64> = (0..2000).map(|k| r * tau0 * k as f64).collect();
+        for (tau, s) in allan_deviation(&y, tau0, &[1, 10, 100, 999]) {
+            assert!(
+                (s - r * tau / 2f64.sqrt()).abs() < 1e-9 * r * tau,
+                "τ {tau}: {s}"
+            );
+        }
+        assert!(allan_deviation(&[2.5; 100], 1.0, &[1, 5, 20])
+            .iter()
+            .all(|&(_, s)| s == 0.0));
+        // Clusters longer than half the record are left out.
+        assert_eq!(allan_deviation(&y, tau0, &[1000]).len(), 0);
+    }
+
+    #[test]
+    fn the_gauss_markov_allan_variance_has_its_limits() {
+        // Rule: for τ ≫ T_c the process averages like white noise, σ² → 2 T_c/τ; for τ ≪ T_c it
+        // is a random walk, σ² → 2τ/(3 T_c); the hump peaks at 0.618².
+        let x = 1e4;
+        assert!((gauss_markov_avar(x) * x / 2.0 - 1.0).abs() < 1e-3);
+        let x = 1e-3;
+        assert!((gauss_markov_avar(x) * 1.5 / x - 1.0).abs() < 1e-2);
+        let peak = (1..400)
+            .map(|k| gauss_markov_avar(k as f64 * 0.01))
+            .fold(0.0, f64::max);
+        assert!((peak.sqrt() - 0.618).abs() < 2e-3, "{}", peak.sqrt());
+    }
+}

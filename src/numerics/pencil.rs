@@ -55,3 +55,37 @@ pub fn pencil_modes(x: &[f64], ts: f64, order: usize) -> Vec<Mode> {
     modes.sort_by(|p, q| p.omega_n.total_cmp(&q.omega_n));
     modes
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pencil_recovers_two_damped_modes() {
+        // Rule: a sum of two exponentially damped cosines gives back their natural frequencies,
+        // damping ratios and amplitudes (the exact signal, so to 1e-6), sorted by frequency.
+        let ts = 0.002;
+        let modes = [(18.0, 0.05, 0.4), (45.0, 0.12, 0.1)];
+        let x: Vec<f64> = (0..600)
+            .map(|k| {
+                let t = k as f64 * ts;
+                modes
+                    .iter()
+                    .map(|&(wn, z, a): &(f64, f64, f64)| {
+                        let wd = wn * (1.0 - z * z).sqrt();
+                        a * (-z * wn * t).exp() * (wd * t).cos()
+                    })
+                    .sum()
+            })
+            .collect();
+        let got = pencil_modes(&x, ts, 4);
+        assert_eq!(got.len(), 2, "{got:?}");
+        for (m, &(wn, z, a)) in got.iter().zip(&modes) {
+            assert!((m.omega_n - wn).abs() < 1e-6 * wn, "{m:?}");
+            assert!((m.zeta - z).abs() < 1e-6, "{m:?}");
+            assert!((m.amplitude - a).abs() < 1e-6, "{m:?}");
+        }
+        // Too short a record has no modes.
+        assert!(pencil_modes(&x[..10], ts, 4).is_empty());
+    }
+}

@@ -90,3 +90,54 @@ impl Signal {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signals_take_their_values_on_their_windows() {
+        // Rule: a step holds its value on [t_s, t_s + duration), a ramp rises linearly and holds,
+        // a sine starts at its phase at t_s; outside their windows they are 0.
+        let step = Signal::Step {
+            t_s: 1.0,
+            value: 0.3,
+            duration_s: Some(0.5),
+        };
+        assert_eq!(
+            [0.99, 1.0, 1.49, 1.5].map(|t| step.value(t)),
+            [0.0, 0.3, 0.3, 0.0]
+        );
+        let ramp = Signal::Ramp {
+            t_s: 1.0,
+            duration_s: 2.0,
+            value: -0.4,
+        };
+        assert_eq!(
+            [0.5, 1.0, 2.0, 3.0, 9.0].map(|t| ramp.value(t)),
+            [0.0, 0.0, -0.2, -0.4, -0.4]
+        );
+        let sine = Signal::Sine {
+            amplitude: 0.2,
+            freq_hz: 2.0,
+            phase_rad: std::f64::consts::FRAC_PI_2,
+            t_s: 0.5,
+            duration_s: None,
+        };
+        assert_eq!(sine.value(0.4), 0.0);
+        assert!((sine.value(0.5) - 0.2).abs() < 1e-15);
+        assert!((sine.value(0.625) - 0.0).abs() < 1e-15);
+        // The numbers a check sees, an open end left out.
+        let mut n = step.numbers();
+        n.sort_by(|a, b| a.0.cmp(&b.0));
+        assert_eq!(
+            n,
+            [
+                ("duration_s".into(), 0.5),
+                ("t_s".into(), 1.0),
+                ("value".into(), 0.3)
+            ]
+        );
+        assert!(!sine.numbers().iter().any(|(k, _)| k == "duration_s"));
+    }
+}
