@@ -1,8 +1,9 @@
 //! Rule: `Sim::reset` returns to the scene's initial equilibrium with every random stream
 //! restarted, so a run after a reset (even after a run whose reference and gains were changed)
 //! is bit-identical to a new `Sim`'s; `reset_with_seed(s)` is a new `Sim` with seed s; and the
-//! typed setters act as the scene does: `set_gains` gives the run the scene's gains give,
-//! `tick` refuses a wrong number of valve inputs.
+//! typed setters act as the scene does: `set_gains` gives the run the scene's gains give; a
+//! setter refuses a joint the machine does not have or a non-finite reference, and `tick` a
+//! wrong number of valve inputs.
 
 mod common;
 
@@ -28,7 +29,9 @@ fn reset_restores_the_initial_state_and_its_random_streams() {
     assert!(first.rows.len() == 1250 && sim.time_s() > 2.4);
     // Disturb the state: another reference and gains for a second run, then reset.
     sim.reset().unwrap();
-    sim.set_reference(0, 0.5);
+    sim.set_reference(0, 0.5).unwrap();
+    assert!(sim.set_reference(5, 0.5).is_err() && sim.set_reference(0, f64::NAN).is_err());
+    assert!(sim.set_gains(2, Gains::default()).is_err());
     sim.set_gains(1, Gains::default()).unwrap();
     sim.tick(&[0.0, 0.0], &mut NullSink).unwrap();
     sim.reset().unwrap();

@@ -134,7 +134,7 @@ impl StepRig {
             let t = k as f64 * dt;
             let tau = ((t - t_move) / MOVE_S).clamp(0.0, 1.0);
             let step = if t >= t_step { STEP_RAD } else { 0.0 };
-            sim.set_reference(j, q0 + self.dir * (MOVE_RAD * quintic(tau).0 + step));
+            sim.set_reference(j, q0 + self.dir * (MOVE_RAD * quintic(tau).0 + step))?;
             if sim.tick(&zeros, &mut sink).is_err() {
                 return Ok(true); // blew up: certainly not stable
             }
@@ -152,9 +152,9 @@ impl StepRig {
             }
             if let Some(a) = act {
                 if (t_move..t_step).contains(&t) {
-                    u_move.push(sim.valve_command(a));
+                    u_move.extend(sim.valve_command(a));
                 } else if ts >= 0.5 {
-                    u_hold.push(sim.valve_command(a));
+                    u_hold.extend(sim.valve_command(a));
                 }
             }
         }

@@ -187,13 +187,45 @@ impl Sim {
 
     /// Sets joint `joint`'s reference (rad or m) for the next ticks. A scene with a path
     /// overwrites the references from the path at every tick.
-    pub fn set_reference(&mut self, joint: usize, q: f64) {
+    pub fn set_reference(&mut self, joint: usize, q: f64) -> Result<()> {
+        self.check_joint(joint, "set_reference")?;
+        if !q.is_finite() {
+            return Err(Error::experiment(
+                "set_reference",
+                format!(
+                    "joint `{}`: {q} is not finite",
+                    self.model.joints[joint].name
+                ),
+            ));
+        }
         self.q_ref[joint] = q;
+        Ok(())
+    }
+
+    /// An error naming `what` unless `joint` is one of the machine's joints.
+    fn check_joint(&self, joint: usize, what: &str) -> Result<()> {
+        if joint < self.model.joints.len() {
+            return Ok(());
+        }
+        Err(Error::experiment(
+            what,
+            format!(
+                "no joint {joint}: the machine has {} ({})",
+                self.model.joints.len(),
+                self.model
+                    .joints
+                    .iter()
+                    .map(|j| j.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ))
     }
 
     /// Replaces joint `joint`'s gains in the joint controllers; an error where the controller
     /// slot holds no joint controllers.
     pub fn set_gains(&mut self, joint: usize, gains: Gains) -> Result<()> {
+        self.check_joint(joint, "set_gains")?;
         match self.control.as_mut().map(|c| c.set_gains(joint, gains)) {
             Some(true) => Ok(()),
             _ => Err(Error::experiment(
@@ -211,9 +243,9 @@ impl Sim {
         self.control.as_ref().and_then(|c| c.gains())
     }
 
-    /// The last valve command of actuator `k` (normalised, within ±1).
-    pub fn valve_command(&self, k: usize) -> f64 {
-        self.actuators[k].u
+    /// The last valve command of actuator `k` (normalised, within ±1), if there is one.
+    pub fn valve_command(&self, k: usize) -> Option<f64> {
+        self.actuators.get(k).map(|a| a.u)
     }
 
     /// The drive experiment's figures, on a linear-drive scene.
