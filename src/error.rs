@@ -5,9 +5,14 @@ use std::path::PathBuf;
 /// Everything that can go wrong in boomlab's library code.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A URDF that cannot be read, parsed or accepted as a machine.
-    #[error("{file}: {msg}")]
-    Urdf { file: PathBuf, msg: String },
+    /// A URDF that cannot be read, parsed or accepted as a machine, and the link, joint or
+    /// shape at fault (e.g. "joint `lift`").
+    #[error("{file}: {}{msg}", element_prefix(.element))]
+    Urdf {
+        file: PathBuf,
+        element: Option<String>,
+        msg: String,
+    },
 
     /// A scene file that cannot be read, parsed or accepted, and the field at fault.
     #[error("{file}: {}{msg}", field_prefix(.field))]
@@ -52,6 +57,31 @@ pub enum Error {
     /// Output files that could not be written (each message names its file).
     #[error("{}", .0.join("; "))]
     Outputs(Vec<String>),
+}
+
+/// What a URDF check refused, and the element (link, joint, shape) it is about.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UrdfIssue {
+    pub element: Option<String>,
+    pub msg: String,
+}
+
+impl UrdfIssue {
+    /// A refusal about `element`, e.g. "joint `lift`".
+    pub fn at(element: impl Into<String>, msg: impl Into<String>) -> Self {
+        UrdfIssue {
+            element: Some(element.into()),
+            msg: msg.into(),
+        }
+    }
+
+    /// A refusal about the file as a whole.
+    pub fn msg(msg: impl Into<String>) -> Self {
+        UrdfIssue {
+            element: None,
+            msg: msg.into(),
+        }
+    }
 }
 
 /// A value a check refused, and the field it is in (`field` as a scene's dotted path).
@@ -126,6 +156,15 @@ impl Error {
         }
     }
 
+    /// A URDF's refusal, naming its file and the element.
+    pub fn urdf(file: impl Into<PathBuf>, issue: UrdfIssue) -> Self {
+        Error::Urdf {
+            file: file.into(),
+            element: issue.element,
+            msg: issue.msg,
+        }
+    }
+
     /// A scene's refusal about no single field (it cannot be read or parsed).
     pub fn scene_file(file: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
         Error::Scene {
@@ -149,6 +188,14 @@ impl Error {
             source,
         }
     }
+}
+
+/// "joint `j`: " for an element, nothing without one.
+fn element_prefix(element: &Option<String>) -> String {
+    element
+        .as_ref()
+        .map(|e| format!("{e}: "))
+        .unwrap_or_default()
 }
 
 /// "field `f`: " for a field, nothing without one.

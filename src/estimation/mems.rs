@@ -34,10 +34,15 @@ struct MemsGeometry {
 }
 
 impl MemsGeometry {
-    fn new(model: &MachineModel, sensors: &SensorSuite) -> Result<Self, String> {
+    fn new(model: &MachineModel, sensors: &SensorSuite) -> Result<Self, Invalid> {
         let mut links = Vec::new();
         for (j, joint) in model.joints.iter().enumerate() {
-            let err = |m: String| format!("estimator `mems`: joint `{}`: {m}", joint.name);
+            let err = |m: String| {
+                Invalid::at(
+                    "estimation.estimators",
+                    format!("estimator `mems`: joint `{}`: {m}", joint.name),
+                )
+            };
             if joint.kind == JointKind::Prismatic {
                 return Err(err(
                     "is prismatic; the MEMS estimators need revolute joints".into(),
@@ -422,7 +427,7 @@ pub fn build(
 ) -> Result<Box<dyn Estimator>, Invalid> {
     let sensors = Some(s);
 
-    let geo = MemsGeometry::new(model, s).map_err(|m| Invalid::at("estimation.estimators", m))?;
+    let geo = MemsGeometry::new(model, s)?;
     // The gyro path's delay: a second-order Butterworth's DC group delay √2/(2π f_c)
     // plus the transport latency.
     let lag_s = if scene.lag_compensation {

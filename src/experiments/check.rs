@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, UrdfIssue};
 use crate::model::urdf;
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
@@ -34,10 +34,12 @@ pub fn check(file: &Path, sets: &[String]) -> Result<Checked> {
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if is_urdf {
         if let Some(k) = sets.first() {
-            return Err(Error::Urdf {
-                file: file.to_path_buf(),
-                msg: format!("--set {k}: overrides apply to scenes, not to a URDF"),
-            });
+            return Err(Error::urdf(
+                file,
+                UrdfIssue::msg(format!(
+                    "--set {k}: overrides apply to scenes, not to a URDF"
+                )),
+            ));
         }
         let m = urdf::load_file(file)?;
         return Ok(Checked::Urdf {

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::{Body, Frame, Joint, JointKind, MachineModel, Shape, ShapeKind};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, UrdfIssue};
 
 /// Deepest XML element nesting accepted. A URDF needs about five levels; urdf-rs overflows its
 /// stack at about 15,000.
@@ -19,22 +19,21 @@ pub const MAX_XML_DEPTH: usize = 64;
 
 /// Reads and converts a URDF file.
 pub fn load_file(path: &Path) -> Result<MachineModel> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Urdf {
-        file: path.to_path_buf(),
-        msg: format!("cannot read: {e}"),
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::urdf(path, UrdfIssue::msg(format!("cannot read: {e}"))))?;
     load_str(&text, path)
 }
 
 /// Converts URDF text; `file` names it in errors.
 pub fn load_str(text: &str, file: &Path) -> Result<MachineModel> {
-    let err = |msg: String| Error::Urdf {
-        file: file.to_path_buf(),
-        msg,
-    };
+    let err = |issue: UrdfIssue| Error::urdf(file, issue);
     check_depth(text).map_err(err)?;
-    let robot = urdf_rs::read_from_string(text)
-        .map_err(|e| err(format!("not a valid URDF: {}", one_line(&e.to_string()))))?;
+    let robot = urdf_rs::read_from_string(text).map_err(|e| {
+        err(UrdfIssue::msg(format!(
+            "not a valid URDF: {}",
+            one_line(&e.to_string())
+        )))
+    })?;
     convert(&robot).map_err(err)
 }
 
@@ -43,7 +42,7 @@ fn one_line(s: &str) -> String {
 }
 
 /// Bounds the element nesting depth of XML text, skipping comments, declarations and CDATA.
-fn check_depth(text: &str) -> std::result::Result<(), String> {
+fn check_depth(text: &str) -> std::result::Result<(), UrdfIssue> {
     let bytes = text.as_bytes();
     let (mut i, mut depth, mut line) = (0usize, 0usize, 1usize);
     while i < bytes.len() {
@@ -60,7 +59,9 @@ fn check_depth(text: &str) -> std::result::Result<(), String> {
                     skip_to(">")
                 };
                 let Some(end) = end else {
-                    return Err(format!("unterminated markup at line {line}"));
+                    return Err(UrdfIssue::msg(format!(
+                        "unterminated markup at line {line}"
+                    )));
                 };
                 let tag = &rest[..end];
                 if tag.starts_with("</") {
@@ -69,9 +70,9 @@ fn check_depth(text: &str) -> std::result::Result<(), String> {
                 {
                     depth += 1;
                     if depth > MAX_XML_DEPTH {
-                        return Err(format!(
+                        return Err(UrdfIssue::msg(format!(
                             "XML nesting deeper than {MAX_XML_DEPTH} elements at line {line}"
-                        ));
+                        )));
                     }
                 }
                 line += tag.matches('\n').count();
@@ -112,36 +113,51 @@ fn inertia_matrix(i: &urdf_rs::Inertia) -> Matrix3<f64> {
 /// A link's own mass properties, validated: `None` for a massless frame (no `<inertial>`).
 fn link_inertial(
     link: &urdf_rs::Link,
-) -> std::result::Result<Option<(f64, Isometry3<f64>, Matrix3<f64>)>, String> {
+) -> std::result::Result<Option<(f64, Isometry3<f64>, Matrix3<f64>)>, UrdfIssue> {
     let inr = &link.inertial;
     let name = &link.name;
     let m = inr.mass.value;
     let i = inertia_matrix(&inr.inertia);
     if !m.is_finite() {
-        return Err(format!("link `{name}`: mass is not finite ({m})"));
+        return Err(UrdfIssue::at(
+            format!("link `{name}`"),
+            format!("mass is not finite ({m})"),
+        ));
     }
     if i.iter().any(|x| !x.is_finite()) || !finite3(&inr.origin.xyz) || !finite3(&inr.origin.rpy) {
-        return Err(format!("link `{name}`: inertial has a non-finite value"));
+        return Err(UrdfIssue::at(
+            format!("link `{name}`"),
+            format!("inertial has a non-finite value"),
+        ));
     }
     if m == 0.0 && i.iter().all(|x| *x == 0.0) {
         return Ok(None);
     }
     if m <= 0.0 {
-        return Err(format!("link `{name}`: mass must be positive, got {m} kg"));
+        return Err(UrdfIssue::at(
+            format!("link `{name}`"),
+            format!("mass must be positive, got {m} kg"),
+        ));
     }
     if i.cholesky().is_none() {
-        return Err(format!(
-            "link `{name}`: inertia is not positive definite (ixx={}, iyy={}, izz={}, ixy={}, ixz={}, iyz={})",
-            inr.inertia.ixx, inr.inertia.iyy, inr.inertia.izz, inr.inertia.ixy, inr.inertia.ixz, inr.inertia.iyz
+        return Err(UrdfIssue::at(
+            format!("link `{name}`"),
+            format!(
+                "inertia is not positive definite (ixx={}, iyy={}, izz={}, ixy={}, ixz={}, iyz={})",
+                inr.inertia.ixx,
+                inr.inertia.iyy,
+                inr.inertia.izz,
+                inr.inertia.ixy,
+                inr.inertia.ixz,
+                inr.inertia.iyz
+            ),
         ));
     }
     let e = i.symmetric_eigenvalues();
     let (a, b, c) = (e[0], e[1], e[2]);
     let tol = 1e-9 * (a + b + c);
     if a + b < c - tol || a + c < b - tol || b + c < a - tol {
-        return Err(format!(
-            "link `{name}`: principal inertias {a:.6}, {b:.6}, {c:.6} kg m² violate the triangle inequality (no real body has them)"
-        ));
+        return Err(UrdfIssue::at(format!("link `{name}`"), format!("principal inertias {a:.6}, {b:.6}, {c:.6} kg m² violate the triangle inequality (no real body has them)")));
     }
     Ok(Some((m, pose(&inr.origin), i)))
 }
@@ -150,14 +166,14 @@ fn shape(
     geometry: &urdf_rs::Geometry,
     origin: &urdf_rs::Pose,
     what: &str,
-) -> std::result::Result<Shape, String> {
+) -> std::result::Result<Shape, UrdfIssue> {
     let positive = |x: f64| x.is_finite() && x > 0.0;
     let kind = match geometry {
         urdf_rs::Geometry::Box { size } => {
             if !size.0.iter().all(|x| positive(*x)) {
-                return Err(format!(
-                    "{what}: box size must be positive, got {:?}",
-                    size.0
+                return Err(UrdfIssue::at(
+                    what,
+                    format!("box size must be positive, got {:?}", size.0),
                 ));
             }
             ShapeKind::Box {
@@ -167,7 +183,10 @@ fn shape(
         urdf_rs::Geometry::Cylinder { radius, length }
         | urdf_rs::Geometry::Capsule { radius, length } => {
             if !positive(*radius) || !positive(*length) {
-                return Err(format!("{what}: radius and length must be positive"));
+                return Err(UrdfIssue::at(
+                    what,
+                    format!("radius and length must be positive"),
+                ));
             }
             if matches!(geometry, urdf_rs::Geometry::Cylinder { .. }) {
                 ShapeKind::Cylinder {
@@ -183,7 +202,10 @@ fn shape(
         }
         urdf_rs::Geometry::Sphere { radius } => {
             if !positive(*radius) {
-                return Err(format!("{what}: sphere radius must be positive"));
+                return Err(UrdfIssue::at(
+                    what,
+                    format!("sphere radius must be positive"),
+                ));
             }
             ShapeKind::Sphere { radius_m: *radius }
         }
@@ -192,7 +214,10 @@ fn shape(
         },
     };
     if !finite3(&origin.xyz) || !finite3(&origin.rpy) {
-        return Err(format!("{what}: origin has a non-finite value"));
+        return Err(UrdfIssue::at(
+            what,
+            format!("origin has a non-finite value"),
+        ));
     }
     Ok(Shape {
         x_bs: pose(origin),
@@ -235,7 +260,7 @@ impl MassAcc {
     }
 }
 
-fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, String> {
+fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, UrdfIssue> {
     let LinkTree {
         link_ix,
         children,
@@ -291,7 +316,9 @@ fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, String> 
         }
     }
     if visited != robot.links.len() {
-        return Err("the joints form a cycle: some links cannot be reached from the root".into());
+        return Err(UrdfIssue::msg(
+            "the joints form a cycle: some links cannot be reached from the root",
+        ));
     }
 
     let mut collisions: Vec<Vec<Shape>> = vec![Vec::new(); bodies_acc.len()];
@@ -338,9 +365,7 @@ fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, String> 
         let name = robot.links[body_link[b]].name.clone();
         if b > 0 && m <= 0.0 {
             let jn = &joints[body_joint[b].unwrap()].name;
-            return Err(format!(
-                "link `{name}`: the body moved by joint `{jn}` has no mass (give it or a link fixed to it an <inertial>)"
-            ));
+            return Err(UrdfIssue::at(format!("link `{name}`"), format!("the body moved by joint `{jn}` has no mass (give it or a link fixed to it an <inertial>)")));
         }
         bodies.push(Body {
             name,
@@ -379,16 +404,19 @@ struct LinkTree<'a> {
 }
 
 /// Checks names, parents and joints and finds the root; the message names the link or joint.
-fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, String> {
+fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, UrdfIssue> {
     // Names.
     let mut link_ix: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
         if link_ix.insert(l.name.as_str(), i).is_some() {
-            return Err(format!("link `{}` is defined twice", l.name));
+            return Err(UrdfIssue::msg(format!(
+                "link `{}` is defined twice",
+                l.name
+            )));
         }
     }
     if robot.links.is_empty() {
-        return Err("the robot has no links".into());
+        return Err(UrdfIssue::msg("the robot has no links"));
     }
     let mut joint_names: HashMap<&str, ()> = HashMap::new();
     let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
@@ -396,31 +424,29 @@ fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, String
     for (ji, j) in robot.joints.iter().enumerate() {
         let name = &j.name;
         if joint_names.insert(name.as_str(), ()).is_some() {
-            return Err(format!("joint `{name}` is defined twice"));
+            return Err(UrdfIssue::msg(format!("joint `{name}` is defined twice")));
         }
         let p = *link_ix.get(j.parent.link.as_str()).ok_or_else(|| {
-            format!(
-                "joint `{name}`: parent link `{}` does not exist",
-                j.parent.link
+            UrdfIssue::at(
+                format!("joint `{name}`"),
+                format!("parent link `{}` does not exist", j.parent.link),
             )
         })?;
         let c = *link_ix.get(j.child.link.as_str()).ok_or_else(|| {
-            format!(
-                "joint `{name}`: child link `{}` does not exist",
-                j.child.link
+            UrdfIssue::at(
+                format!("joint `{name}`"),
+                format!("child link `{}` does not exist", j.child.link),
             )
         })?;
         if p == c {
-            return Err(format!(
-                "joint `{name}`: link `{}` is its own parent (a cycle)",
-                j.parent.link
+            return Err(UrdfIssue::at(
+                format!("joint `{name}`"),
+                format!("link `{}` is its own parent (a cycle)", j.parent.link),
             ));
         }
         if let Some(other) = parent_joint[c] {
-            return Err(format!(
-                "joint `{name}`: link `{}` already has parent joint `{}` (a link has one parent; a loop is not a tree)",
-                j.child.link, robot.joints[other].name
-            ));
+            return Err(UrdfIssue::at(format!("joint `{name}`"), format!("link `{}` already has parent joint `{}` (a link has one parent; a loop is not a tree)",
+                j.child.link, robot.joints[other].name)));
         }
         parent_joint[c] = Some(ji);
         children[p].push(ji);
@@ -431,13 +457,17 @@ fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, String
         .collect();
     let root = match roots.as_slice() {
         [r] => *r,
-        [] => return Err("every link has a parent: the joints form a cycle".into()),
+        [] => {
+            return Err(UrdfIssue::msg(
+                "every link has a parent: the joints form a cycle",
+            ))
+        }
         many => {
             let names: Vec<&str> = many.iter().map(|&i| robot.links[i].name.as_str()).collect();
-            return Err(format!(
+            return Err(UrdfIssue::msg(format!(
                 "more than one root link ({}): the links must form one tree",
                 names.join(", ")
-            ));
+            )));
         }
     };
 
@@ -449,10 +479,13 @@ fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, String
 }
 
 /// Checks one joint's origin, axis, damping and limits.
-fn check_joint(j: &urdf_rs::Joint) -> std::result::Result<(), String> {
+fn check_joint(j: &urdf_rs::Joint) -> std::result::Result<(), UrdfIssue> {
     let name = &j.name;
     if !finite3(&j.origin.xyz) || !finite3(&j.origin.rpy) {
-        return Err(format!("joint `{name}`: origin has a non-finite value"));
+        return Err(UrdfIssue::at(
+            format!("joint `{name}`"),
+            format!("origin has a non-finite value"),
+        ));
     }
     use urdf_rs::JointType as T;
     match j.joint_type {
@@ -460,32 +493,51 @@ fn check_joint(j: &urdf_rs::Joint) -> std::result::Result<(), String> {
         T::Revolute | T::Continuous | T::Prismatic => {
             let a = vec3(&j.axis.xyz);
             if !finite3(&j.axis.xyz) || a.norm() < 1e-9 {
-                return Err(format!("joint `{name}`: axis {:?} is zero or not finite", j.axis.xyz.0));
+                return Err(UrdfIssue::at(
+                    format!("joint `{name}`"),
+                    format!("axis {:?} is zero or not finite", j.axis.xyz.0),
+                ));
             }
             if let Some(d) = &j.dynamics {
                 if !(d.damping.is_finite() && d.damping >= 0.0) {
-                    return Err(format!("joint `{name}`: dynamics damping must be finite and not negative, got {}", d.damping));
+                    return Err(UrdfIssue::at(
+                        format!("joint `{name}`"),
+                        format!(
+                            "dynamics damping must be finite and not negative, got {}",
+                            d.damping
+                        ),
+                    ));
                 }
             }
             if j.joint_type != T::Continuous {
                 let (lo, hi) = (j.limit.lower, j.limit.upper);
                 if !lo.is_finite() || !hi.is_finite() {
-                    return Err(format!("joint `{name}`: limits must be finite, got {lo}..{hi}"));
+                    return Err(UrdfIssue::at(
+                        format!("joint `{name}`"),
+                        format!("limits must be finite, got {lo}..{hi}"),
+                    ));
                 }
                 if lo > hi {
-                    return Err(format!("joint `{name}`: lower limit {lo} is above upper limit {hi}"));
+                    return Err(UrdfIssue::at(
+                        format!("joint `{name}`"),
+                        format!("lower limit {lo} is above upper limit {hi}"),
+                    ));
                 }
                 if lo == 0.0 && hi == 0.0 {
-                    return Err(format!(
-                        "joint `{name}`: a {:?} joint needs a <limit> with lower < upper",
-                        j.joint_type
+                    return Err(UrdfIssue::at(
+                        format!("joint `{name}`"),
+                        format!(
+                            "a {:?} joint needs a <limit> with lower < upper",
+                            j.joint_type
+                        ),
                     ));
                 }
             }
         }
         ref other => {
-            return Err(format!(
-                "joint `{name}`: type {other:?} is not supported (revolute, continuous, prismatic, fixed)"
+            return Err(UrdfIssue::at(
+                format!("joint `{name}`"),
+                format!("type {other:?} is not supported (revolute, continuous, prismatic, fixed)"),
             ))
         }
     }

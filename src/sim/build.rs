@@ -155,7 +155,8 @@ impl Sim {
         sim.update_reference();
         sim.columns = sim.make_columns();
         if sim.scene.hydraulics.enabled {
-            sim.set_equilibrium_pressures().map_err(input_err)?;
+            sim.set_equilibrium_pressures()
+                .map_err(|e| Error::scene(&scene.file, e))?;
         }
         for a in &mut sim.actuators {
             a.damping_n_s_m = a.act.damping(a.length_m, a.rate_m_s);
@@ -223,7 +224,7 @@ impl Sim {
 
     /// Solves the chamber pressures that hold the initial pose: cylinder forces F with
     /// Σ_c F_c ∂L_c/∂q_j = −τ_g,j (least squares), then each cylinder's pressures for its F.
-    fn set_equilibrium_pressures(&mut self) -> std::result::Result<(), String> {
+    fn set_equilibrium_pressures(&mut self) -> std::result::Result<(), Invalid> {
         let tau_g = self.model.gravity_torques(&self.q, &self.gravity_w);
         let n = self.model.joints.len();
         let m = self.actuators.len();
@@ -247,13 +248,16 @@ impl Sim {
             .clone()
             .svd(true, true)
             .solve(&rhs, 1e-12)
-            .map_err(|e| format!("cannot solve the initial equilibrium: {e}"))?;
+            .map_err(|e| Invalid::msg(format!("cannot solve the initial equilibrium: {e}")))?;
         let low = self.scene.hydraulics.initial_low_pressure_pa;
         for (c, a) in self.actuators.iter_mut().enumerate() {
             let (pa, pb) = a
                 .act
                 .equilibrium_pressures(forces[c], low)
-                .map_err(|e| format!("actuator `{}` at the initial pose: {}", a.name, e.msg))?;
+                .map_err(|e| Invalid {
+                    field: e.field,
+                    msg: format!("actuator `{}` at the initial pose: {}", a.name, e.msg),
+                })?;
             a.state.pa_pa = pa;
             a.state.pb_pa = pb;
             a.force = a.act.force(&a.state, a.length_m, 0.0);
