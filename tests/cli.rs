@@ -308,6 +308,17 @@ fn bad_overrides_are_refused_with_one_line_and_exit_2() {
         &run_set("actuators.lift.cylinder.stroke_m=0.6"),
         &["actuator `lift`", "stroke is 600.0 mm"],
     );
+    assert_bad_input(
+        &run_set("actuators.lift.cylinder.valve.overlap=0.7"),
+        &["actuators.lift.cylinder.valve.overlap", "within ±0.5"],
+    );
+    assert_bad_input(
+        &run_set("actuators.tilt.cylinder.valve.null_leakage_m3_s_pa=-1e-12"),
+        &[
+            "actuators.tilt.cylinder.valve.null_leakage_m3_s_pa",
+            "not be negative",
+        ],
+    );
 }
 
 #[test]

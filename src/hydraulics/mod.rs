@@ -191,12 +191,33 @@ impl Actuator {
         let lam = self.cyl.valve.laminar_dp_pa;
         let g = |dp: f64| regularised_sqrt(dp, lam);
         let mut f = Flows::default();
-        if x > 0.0 {
-            f.p_to_a = self.k_v * x * g(ps - pa);
-            f.b_to_t = self.k_v * x * g(pb - sp.tank_pressure_pa);
-        } else if x < 0.0 {
-            f.p_to_b = self.k_v * -x * g(ps - pb);
-            f.a_to_t = self.k_v * -x * g(pa - sp.tank_pressure_pa);
+        let pt = sp.tank_pressure_pa;
+        let lap = self.cyl.valve.overlap;
+        if lap == 0.0 {
+            // The ideal critical centre: one pair of edges opens with x.
+            if x > 0.0 {
+                f.p_to_a = self.k_v * x * g(ps - pa);
+                f.b_to_t = self.k_v * x * g(pb - pt);
+            } else if x < 0.0 {
+                f.p_to_b = self.k_v * -x * g(ps - pb);
+                f.a_to_t = self.k_v * -x * g(pa - pt);
+            }
+        } else {
+            // Lapped edges: P→A and B→T open for x > lap, P→B and A→T for x < −lap, each
+            // rescaled to full opening at |x| = 1 (an underlap, lap < 0, opens all four at null).
+            let open = |e: f64| (e / (1.0 - lap)).max(0.0);
+            let (pos, neg) = (open(x - lap), open(-x - lap));
+            f.p_to_a = self.k_v * pos * g(ps - pa);
+            f.b_to_t = self.k_v * pos * g(pb - pt);
+            f.p_to_b = self.k_v * neg * g(ps - pb);
+            f.a_to_t = self.k_v * neg * g(pa - pt);
+        }
+        let kc0 = self.cyl.valve.null_leakage_m3_s_pa;
+        if kc0 != 0.0 {
+            f.p_to_a += kc0 * (ps - pa);
+            f.b_to_t += kc0 * (pb - pt);
+            f.p_to_b += kc0 * (ps - pb);
+            f.a_to_t += kc0 * (pa - pt);
         }
         f.a_to_b_leak = self.cyl.leakage_m3_s_pa * (pa - pb);
         f.relief_a = sp.relief_gain_m3_s_pa * (pa - sp.relief_pressure_pa).max(0.0);

@@ -104,6 +104,19 @@ pub struct ValveParams {
     pub slew_rate_per_s: f64,
     /// Laminar transition pressure drop (Pa). Project Chrono's hydraulic circuit (after Rahikainen et al. 2020): 2 bar.
     pub laminar_dp_pa: f64,
+    /// Spool lap as a fraction of the spool stroke: > 0 overlap (every control edge closed for
+    /// |x| ≤ overlap, a dead band), < 0 underlap (every edge open by −overlap at null, so oil
+    /// flows P → A, B → T and P → B, A → T at once). Each edge's opening is rescaled so that a
+    /// full command still gives the nominal flow. Default 0: the ideal critical centre (chosen:
+    /// the paper gives no lap; servo-solenoid valves are lapped within about ±1 %).
+    #[serde(default)]
+    pub overlap: f64,
+    /// Null leakage: the laminar flow each control edge passes per pascal across it at any
+    /// spool position (radial clearance; m³/(s·Pa)). A symmetric valve's flow–pressure
+    /// coefficient at null, ∂Q_L/∂p_L with Q_L = (Q_A − Q_B)/2, is then this value (Merritt,
+    /// Hydraulic Control Systems, 1967, Sect. 5.3). Default 0 (chosen: not in the paper).
+    #[serde(default)]
+    pub null_leakage_m3_s_pa: f64,
 }
 
 impl Default for ValveParams {
@@ -115,6 +128,8 @@ impl Default for ValveParams {
             damping: 0.707,
             slew_rate_per_s: 50.0,
             laminar_dp_pa: 2.0e5,
+            overlap: 0.0,
+            null_leakage_m3_s_pa: 0.0,
         }
     }
 }

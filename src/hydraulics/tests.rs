@@ -466,3 +466,79 @@ fn force_and_damping_in_one_pass_equal_the_separate_calls_bit_for_bit() {
         }
     }
 }
+
+fn lapped(overlap: f64, kc0: f64) -> Actuator {
+    let mut c = CylinderParams::default();
+    c.valve.overlap = overlap;
+    c.valve.null_leakage_m3_s_pa = kc0;
+    Actuator::new(c, SupplyParams::default(), FluidParams::default(), 1.0)
+}
+
+#[test]
+fn an_overlapped_spool_has_a_dead_band_and_keeps_its_nominal_flow() {
+    // Rule: with overlap o no edge passes oil for |x| ≤ o; past it the opening is (|x| − o)/(1 − o),
+    // so a full command still gives the nominal 100 l/min at 3.5 MPa.
+    let a = lapped(0.05, 0.0);
+    let (ps, pt) = (a.supply.supply_pressure_pa, a.supply.tank_pressure_pa);
+    for x in [-0.05, -0.02, 0.0, 0.03, 0.05] {
+        let f = a.flows(x, 9e6, 9e6);
+        assert_eq!(f.p_to_a + f.p_to_b + f.a_to_t + f.b_to_t, 0.0, "x {x}");
+    }
+    let f = a.flows(1.0, ps - 3.5e6, pt + 3.5e6);
+    assert!((f.p_to_a / LPM - 100.0).abs() < 1e-9 && (f.b_to_t / LPM - 100.0).abs() < 1e-9);
+    let half = a.flows(0.525, ps - 3.5e6, pt + 3.5e6);
+    assert!(
+        (half.p_to_a / LPM - 50.0).abs() < 1e-9,
+        "{}",
+        half.p_to_a / LPM
+    );
+}
+
+#[test]
+fn an_underlapped_spool_leaks_through_all_four_edges_at_null() {
+    // Rule: with underlap u every edge is open by u/(1 + u) at null; with the cylinder blocked
+    // the chamber settles where P→A equals A→T, p = (p_S + p_T)/2 (equal orifices in series),
+    // and the quiescent flow through each side is K_v u/(1 + u) √((p_S − p_T)/2).
+    let u = 0.02;
+    let a = lapped(-u, 0.0);
+    let (ps, pt) = (a.supply.supply_pressure_pa, a.supply.tank_pressure_pa);
+    let mid = 0.5 * (ps + pt);
+    let f = a.flows(0.0, mid, mid);
+    let q = a.k_v * u / (1.0 + u) * (0.5 * (ps - pt)).sqrt();
+    for (edge, v) in [
+        ("P→A", f.p_to_a),
+        ("A→T", f.a_to_t),
+        ("P→B", f.p_to_b),
+        ("B→T", f.b_to_t),
+    ] {
+        assert!((v - q).abs() < 1e-12 * q, "{edge}: {v} vs {q}");
+    }
+    assert!(f.net_a().abs() < 1e-15 && f.net_b().abs() < 1e-15);
+    // Full command: the nominal flow as before.
+    let f = a.flows(1.0, ps - 3.5e6, pt + 3.5e6);
+    assert!((f.p_to_a / LPM - 100.0).abs() < 1e-9 && f.p_to_b == 0.0);
+}
+
+#[test]
+fn null_leakage_is_the_flow_pressure_coefficient_at_null() {
+    // Rule: each edge's clearance passes Kc0 Δp, so at null ∂Q_L/∂p_L = −Kc0 with
+    // Q_L = (Q_A − Q_B)/2, p_L = p_A − p_B (Merritt's Kc0), piston leakage aside.
+    let kc0 = 2e-12;
+    let mut a = lapped(0.0, kc0);
+    a.cyl.leakage_m3_s_pa = 0.0;
+    let (ps, pt) = (a.supply.supply_pressure_pa, a.supply.tank_pressure_pa);
+    let mid = 0.5 * (ps + pt);
+    let ql = |pl: f64| {
+        let f = a.flows(0.0, mid + 0.5 * pl, mid - 0.5 * pl);
+        0.5 * (f.net_a() - f.net_b())
+    };
+    let dp = 1e5;
+    let slope = (ql(dp) - ql(-dp)) / (2.0 * dp);
+    assert!((slope + kc0).abs() < 1e-9 * kc0, "{slope}");
+    // Blocked and at rest, the leakage holds a chamber at mid-pressure.
+    assert!(ql(0.0).abs() < 1e-18);
+    // And without the coefficient the critical centre passes nothing at null.
+    let b = lapped(0.0, 0.0);
+    let f = b.flows(0.0, mid + 1e6, mid - 1e6);
+    assert_eq!(f.p_to_a + f.p_to_b + f.a_to_t + f.b_to_t, 0.0);
+}

@@ -211,7 +211,17 @@ impl Scene {
             ] {
                 positive(v, &format!("{p}.{f}"))?;
             }
+            if !(c.valve.overlap.is_finite() && c.valve.overlap.abs() < 0.5) {
+                return Err(Invalid::at(
+                    format!("{p}.valve.overlap"),
+                    format!(
+                        "must lie within ±0.5 of the spool stroke (a fraction; > 0 overlap, < 0 underlap), got {}",
+                        c.valve.overlap
+                    ),
+                ));
+            }
             for (v, f) in [
+                (c.valve.null_leakage_m3_s_pa, "valve.null_leakage_m3_s_pa"),
                 (c.leakage_m3_s_pa, "leakage_m3_s_pa"),
                 (c.friction.coulomb_n, "friction.coulomb_n"),
                 (c.friction.static_n, "friction.static_n"),

@@ -299,7 +299,8 @@ impl Sim {
             let v_min = act.cyl.dead_volume_a_m3.min(act.cyl.dead_volume_b_m3);
             let gain = act.k_v * 1.25 / act.cyl.valve.laminar_dp_pa.sqrt()
                 + act.cyl.leakage_m3_s_pa
-                + act.supply.relief_gain_m3_s_pa;
+                + act.supply.relief_gain_m3_s_pa
+                + 2.0 * act.cyl.valve.null_leakage_m3_s_pa;
             let lambda = beta / v_min * gain;
             if lambda * h >= 2.5 {
                 // Name the largest of the three flow gains that set λ = β/V_min · Σ ∂Q/∂p.
