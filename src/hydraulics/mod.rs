@@ -187,42 +187,56 @@ impl Actuator {
 
     /// Valve, leakage and relief flows with the supply at `ps` (Pa).
     pub fn flows_at(&self, x: f64, pa: f64, pb: f64, ps: f64) -> Flows {
+        let v = &self.cyl.valve;
+        if v.overlap != 0.0 || v.null_leakage_m3_s_pa != 0.0 {
+            return self.lapped_flows_at(x, pa, pb, ps);
+        }
+        // The ideal critical centre: one pair of edges opens with x.
         let sp = &self.supply;
-        let lam = self.cyl.valve.laminar_dp_pa;
-        let g = |dp: f64| regularised_sqrt(dp, lam);
+        let g = |dp: f64| regularised_sqrt(dp, v.laminar_dp_pa);
         let mut f = Flows::default();
-        let pt = sp.tank_pressure_pa;
-        let lap = self.cyl.valve.overlap;
-        if lap == 0.0 {
-            // The ideal critical centre: one pair of edges opens with x.
-            if x > 0.0 {
-                f.p_to_a = self.k_v * x * g(ps - pa);
-                f.b_to_t = self.k_v * x * g(pb - pt);
-            } else if x < 0.0 {
-                f.p_to_b = self.k_v * -x * g(ps - pb);
-                f.a_to_t = self.k_v * -x * g(pa - pt);
-            }
-        } else {
-            // Lapped edges: P→A and B→T open for x > lap, P→B and A→T for x < −lap, each
-            // rescaled to full opening at |x| = 1 (an underlap, lap < 0, opens all four at null).
-            let open = |e: f64| (e / (1.0 - lap)).max(0.0);
-            let (pos, neg) = (open(x - lap), open(-x - lap));
-            f.p_to_a = self.k_v * pos * g(ps - pa);
-            f.b_to_t = self.k_v * pos * g(pb - pt);
-            f.p_to_b = self.k_v * neg * g(ps - pb);
-            f.a_to_t = self.k_v * neg * g(pa - pt);
+        if x > 0.0 {
+            f.p_to_a = self.k_v * x * g(ps - pa);
+            f.b_to_t = self.k_v * x * g(pb - sp.tank_pressure_pa);
+        } else if x < 0.0 {
+            f.p_to_b = self.k_v * -x * g(ps - pb);
+            f.a_to_t = self.k_v * -x * g(pa - sp.tank_pressure_pa);
         }
-        let kc0 = self.cyl.valve.null_leakage_m3_s_pa;
-        if kc0 != 0.0 {
-            f.p_to_a += kc0 * (ps - pa);
-            f.b_to_t += kc0 * (pb - pt);
-            f.p_to_b += kc0 * (ps - pb);
-            f.a_to_t += kc0 * (pa - pt);
-        }
+        self.leakage_and_relief(&mut f, pa, pb);
+        f
+    }
+
+    /// [`Actuator::flows_at`] for a lapped or leaking centre (kept out of the ideal valve's
+    /// hot path): P→A and B→T open for x > lap, P→B and A→T for x < −lap, each rescaled to
+    /// full opening at |x| = 1 (an underlap, lap < 0, opens all four at null), and every edge
+    /// passes the null leakage Kc0·Δp.
+    #[cold]
+    #[inline(never)]
+    fn lapped_flows_at(&self, x: f64, pa: f64, pb: f64, ps: f64) -> Flows {
+        let v = &self.cyl.valve;
+        let pt = self.supply.tank_pressure_pa;
+        let g = |dp: f64| regularised_sqrt(dp, v.laminar_dp_pa);
+        let lap = v.overlap;
+        let open = |e: f64| (e / (1.0 - lap)).max(0.0);
+        let (pos, neg) = (open(x - lap), open(-x - lap));
+        let kc0 = v.null_leakage_m3_s_pa;
+        let mut f = Flows {
+            p_to_a: self.k_v * pos * g(ps - pa) + kc0 * (ps - pa),
+            b_to_t: self.k_v * pos * g(pb - pt) + kc0 * (pb - pt),
+            p_to_b: self.k_v * neg * g(ps - pb) + kc0 * (ps - pb),
+            a_to_t: self.k_v * neg * g(pa - pt) + kc0 * (pa - pt),
+            ..Default::default()
+        };
+        self.leakage_and_relief(&mut f, pa, pb);
+        f
+    }
+
+    /// The piston's internal leakage and the relief valves' flows.
+    fn leakage_and_relief(&self, f: &mut Flows, pa: f64, pb: f64) {
+        let sp = &self.supply;
         f.a_to_b_leak = self.cyl.leakage_m3_s_pa * (pa - pb);
         f.relief_a = sp.relief_gain_m3_s_pa * (pa - sp.relief_pressure_pa).max(0.0);
         f.relief_b = sp.relief_gain_m3_s_pa * (pb - sp.relief_pressure_pa).max(0.0);
-        f
     }
 
     /// d/dt of (p_A, p_B, V_in,A, V_in,B) at spool x, length L and rate v.
