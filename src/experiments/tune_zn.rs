@@ -137,9 +137,8 @@ pub fn zn_table(kcr: f64, tcr: f64) -> Vec<ZnGains> {
 }
 
 /// Runs a wire scene's closed loop and returns (reference, reading) at the sample instants.
-pub fn closed_loop_record(source: &SceneSource, sets: &[String]) -> Result<(Vec<f64>, Vec<f64>)> {
-    let (scene, model) = scene::load(source, sets)?;
-    let mut c = run_sampled(&scene, model, &[WireSignal::Reference, WireSignal::Sampled])?;
+pub fn closed_loop_record(scene: &Scene, model: MachineModel) -> Result<(Vec<f64>, Vec<f64>)> {
+    let mut c = run_sampled(scene, model, &[WireSignal::Reference, WireSignal::Sampled])?;
     let y = c.pop().expect("two columns");
     Ok((c.pop().expect("two columns"), y))
 }
@@ -151,13 +150,13 @@ pub fn closed_loop_agreement(
     source: &SceneSource,
     sets: &[String],
 ) -> Result<(f64, Vec<f64>, Vec<f64>, Vec<f64>)> {
-    let (scene, _) = scene::load(source, sets)?;
+    let (scene, model) = scene::load(source, sets)?;
     let pid = scene
         .wire
         .as_ref()
         .and_then(|w| wire_pid(&w.control))
         .ok_or_else(|| Error::scene(&source.path, Invalid::at("wire.control", "not a PID loop")))?;
-    let (r, y) = closed_loop_record(source, sets)?;
+    let (r, y) = closed_loop_record(&scene, model)?;
     let y_arx = arx_closed_loop(arx, &pid, &r, y[0]);
     Ok((fit_percent(&y, &y_arx), r, y, y_arx))
 }

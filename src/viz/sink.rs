@@ -143,7 +143,7 @@ impl Sink for RerunSink {
     }
     fn begin_sensors(&mut self, columns: &[String]) -> Result<()> {
         self.recording.begin_sensors(columns)?;
-        self.send(Msg::BeginSensors(columns.to_vec()));
+        self.send(Msg::BeginSensors);
         Ok(())
     }
     fn sensor_row(&mut self, values: &[f64]) -> Result<()> {

@@ -33,7 +33,8 @@ pub(super) struct Streamer {
 /// What the simulation thread hands the worker.
 pub(super) enum Msg {
     Begin(Columns),
-    BeginSensors(Vec<String>),
+    /// The run has a sensor table (its plots come from the scenery's sensor channels).
+    BeginSensors,
     Rows(Vec<Vec<f64>>, Vec<Vec<f64>>),
     Error(f64, String),
 }
@@ -367,7 +368,7 @@ impl Streamer {
         self.log_static()
     }
 
-    fn begin_sensors(&mut self, _columns: &[String]) -> Result<()> {
+    fn begin_sensors(&mut self) -> Result<()> {
         self.sensor_groups = group_series(&self.scenery.sensor_series);
         self.log_series_names(&self.sensor_groups)
     }
@@ -375,7 +376,7 @@ impl Streamer {
     pub(super) fn handle(&mut self, msg: Msg) -> Result<()> {
         match msg {
             Msg::Begin(c) => self.begin(c),
-            Msg::BeginSensors(c) => self.begin_sensors(&c),
+            Msg::BeginSensors => self.begin_sensors(),
             Msg::Rows(r, s) => self.send_block(&r, &s),
             Msg::Error(t, m) => self.note_error(t, &m),
         }
