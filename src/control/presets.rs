@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
+use crate::estimation::EstimatorKind;
 
 /// Gains found for one joint and one feedback source.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -28,6 +29,9 @@ pub struct TunedJoint {
 fn one() -> f64 {
     1.0
 }
+
+/// The feedback sources the `tuned` preset holds gains for, keyed by their estimator names.
+pub const FEEDBACK_SOURCES: [EstimatorKind; 2] = [EstimatorKind::Encoder, EstimatorKind::Mems];
 
 /// The preset `tuned`: by feedback source (`encoder`, `mems`), then joint.
 pub type TunedGains = BTreeMap<String, BTreeMap<String, TunedJoint>>;

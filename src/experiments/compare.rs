@@ -9,7 +9,7 @@ use serde::Serialize;
 use crate::control::joint::ControllerKind;
 use crate::control::joint_model::JointFigures;
 use crate::control::margin::{ka_gain_margin, AccelChain, LoopParts};
-use crate::control::presets::{tuned_gains, GainPreset};
+use crate::control::presets::{tuned_gains, GainPreset, FEEDBACK_SOURCES};
 use crate::error::{Error, Result};
 use crate::estimation::EstimatorKind;
 use crate::experiments::toolkit::outputs::{summarize, write_outputs};
@@ -118,14 +118,17 @@ pub fn envelope(source: &SceneSource) -> Result<Vec<EnvelopeCell>> {
 
 /// The estimator of a feedback source's name in the presets (`encoder`, `mems`).
 fn feedback_kind(name: &str) -> Result<EstimatorKind> {
-    match name {
-        "encoder" => Ok(EstimatorKind::Encoder),
-        "mems" => Ok(EstimatorKind::Mems),
-        other => Err(Error::experiment(
-            "compare",
-            format!("the tuned preset has an unknown feedback source `{other}` (encoder or mems)"),
-        )),
-    }
+    FEEDBACK_SOURCES
+        .into_iter()
+        .find(|k| k.name() == name)
+        .ok_or_else(|| {
+            Error::experiment(
+                "compare",
+                format!(
+                    "the tuned preset has an unknown feedback source `{name}` (encoder or mems)"
+                ),
+            )
+        })
 }
 
 /// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`).

@@ -30,7 +30,7 @@ use std::collections::BTreeMap;
 use crate::control::joint::{ControlScene, ControllerKind};
 use crate::control::kinematics::Boom2;
 use crate::control::path::quintic;
-use crate::control::presets::{GainPreset, Gains, TunedGains, TunedJoint};
+use crate::control::presets::{GainPreset, Gains, TunedGains, TunedJoint, FEEDBACK_SOURCES};
 use crate::error::{Error, Result};
 use crate::estimation::EstimatorKind;
 use crate::experiments::toolkit::path::{gain_map, path_run, PathConfig, CHATTER_LIMIT};
@@ -229,10 +229,7 @@ pub fn tune(source: &SceneSource, sets: &[String]) -> Result<TunedGains> {
         .map(|a| a.0)
         .collect();
     let mut out = TunedGains::new();
-    for (name, fb) in [
-        ("encoder", EstimatorKind::Encoder),
-        ("mems", EstimatorKind::Mems),
-    ] {
+    for fb in FEEDBACK_SOURCES {
         // P control, and each joint's Ka ceiling on its own (the other valve closed).
         let mut per = BTreeMap::new();
         let mut rigs = BTreeMap::new();
@@ -273,7 +270,7 @@ pub fn tune(source: &SceneSource, sets: &[String]) -> Result<TunedGains> {
             g.sfc_kp = 0.8 * g.sfc_kp_limit;
         }
         path_check(&sc, &model, fb, ControllerKind::Sfc, &mut per)?;
-        out.insert(name.to_string(), per);
+        out.insert(fb.name().to_string(), per);
     }
     Ok(out)
 }
