@@ -127,7 +127,7 @@ fn link_inertial(
     if i.iter().any(|x| !x.is_finite()) || !finite3(&inr.origin.xyz) || !finite3(&inr.origin.rpy) {
         return Err(UrdfIssue::at(
             format!("link `{name}`"),
-            format!("inertial has a non-finite value"),
+            "inertial has a non-finite value".to_string(),
         ));
     }
     if m == 0.0 && i.iter().all(|x| *x == 0.0) {
@@ -185,7 +185,7 @@ fn shape(
             if !positive(*radius) || !positive(*length) {
                 return Err(UrdfIssue::at(
                     what,
-                    format!("radius and length must be positive"),
+                    "radius and length must be positive".to_string(),
                 ));
             }
             if matches!(geometry, urdf_rs::Geometry::Cylinder { .. }) {
@@ -204,7 +204,7 @@ fn shape(
             if !positive(*radius) {
                 return Err(UrdfIssue::at(
                     what,
-                    format!("sphere radius must be positive"),
+                    "sphere radius must be positive".to_string(),
                 ));
             }
             ShapeKind::Sphere { radius_m: *radius }
@@ -216,7 +216,7 @@ fn shape(
     if !finite3(&origin.xyz) || !finite3(&origin.rpy) {
         return Err(UrdfIssue::at(
             what,
-            format!("origin has a non-finite value"),
+            "origin has a non-finite value".to_string(),
         ));
     }
     Ok(Shape {
@@ -484,7 +484,7 @@ fn check_joint(j: &urdf_rs::Joint) -> std::result::Result<(), UrdfIssue> {
     if !finite3(&j.origin.xyz) || !finite3(&j.origin.rpy) {
         return Err(UrdfIssue::at(
             format!("joint `{name}`"),
-            format!("origin has a non-finite value"),
+            "origin has a non-finite value".to_string(),
         ));
     }
     use urdf_rs::JointType as T;
