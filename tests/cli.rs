@@ -607,3 +607,68 @@ fn sfc_mems_row(o: &Output) -> serde_json::Value {
         .unwrap()
         .clone()
 }
+
+#[test]
+fn bad_compliance_is_refused_with_one_line_naming_the_key() {
+    // Rule: compliant links' bad values are refused in one line, exit 2, naming the key, the
+    // joint or the file: a stiffness ≤ 0, a negative damping, a frequency ≤ 0, a negative
+    // damping ratio, a compliance entry for a joint that is not a compliant one, and a step too
+    // long for the hinge's stiffest mode.
+    let flex = |sets: &[&str]| {
+        let mut a = vec!["check", "scenes/hiab_path_sfc_mems_flex.toml"];
+        for s in sets {
+            a.extend(["--set", s]);
+        }
+        boomlab(&a)
+    };
+    assert_bad_input(
+        &flex(&["compliance.lift_boom_flex.frequency_hz=0"]),
+        &["compliance.lift_boom_flex.frequency_hz", "positive"],
+    );
+    assert_bad_input(
+        &flex(&["compliance.jib_flex.damping_ratio=-0.1"]),
+        &["compliance.jib_flex.damping_ratio"],
+    );
+    assert_bad_input(
+        &flex(&["compliance.tilt.frequency_hz=10"]),
+        &["compliance.tilt", "lift_boom_flex, jib_flex"],
+    );
+    assert_bad_input(
+        &flex(&["compliance.lift_boom_flex.stiffness=1"]),
+        &["compliance.lift_boom_flex.stiffness"],
+    );
+    assert_bad_input(
+        &flex(&["rates.physics_hz=500"]),
+        &["rates.physics_hz", "lift_boom_flex", "physics_hz ≥"],
+    );
+    assert_bad_input(
+        &boomlab(&[
+            "check",
+            "scenes/hiab_valve_steps.toml",
+            "--set",
+            "compliance.lift.frequency_hz=10",
+        ]),
+        &["compliance.lift", "no compliant joint"],
+    );
+    let dir = std::env::temp_dir().join(format!("boomlab-cli-flex-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(common::repo().join("urdf/hiab031_flex.urdf")).unwrap();
+    for (bad, want) in [
+        (r#"stiffness="0""#, "stiffness must be positive"),
+        (r#"stiffness="-3""#, "stiffness must be positive"),
+        (
+            r#"stiffness="1e6" damping="-1""#,
+            "damping must be finite and not negative",
+        ),
+        (r#"stiffness="stiff""#, "not a number"),
+    ] {
+        let t = text.replacen(r#"stiffness="1.1175e7" damping="4743""#, bad, 1);
+        assert_ne!(t, text);
+        let p = dir.join("bad_flex.urdf");
+        std::fs::write(&p, t).unwrap();
+        assert_bad_input(
+            &boomlab(&["check", p.to_str().unwrap()]),
+            &["bad_flex.urdf", "joint `lift_boom_flex`", want],
+        );
+    }
+}

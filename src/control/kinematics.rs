@@ -26,17 +26,21 @@ impl Boom2 {
                 "the path controller needs a two-link boom with two revolute joints",
             ));
         }
-        let t = model.joints[1].x_pj.translation.vector;
+        // On the rigid links: compliant hinges inside a link count undeflected.
+        let tilt = &model.joints[1];
+        let t = (model.x_link_body(tilt.parent_body) * tilt.x_pj)
+            .translation
+            .vector;
         let tip = model
             .frame(tip_frame)
             .ok_or_else(|| Invalid::at("output.tip_frame", format!("no frame `{tip_frame}`")))?;
-        if tip.body != model.joints[1].child_body {
+        if model.link_of(tip.body) != tilt.child_body {
             return Err(Invalid::at(
                 "output.tip_frame",
                 format!("`{tip_frame}` is not on the second link"),
             ));
         }
-        let p = tip.x_bf.translation.vector;
+        let p = (model.x_link_body(tip.body) * tip.x_bf).translation.vector;
         if t.x.abs() > 1e-9 || t.z.abs() > 1e-9 || p.x.abs() > 1e-9 || p.z.abs() > 1e-9 {
             return Err(Invalid::msg(
                 "the joints and the tip must lie on the links' y axes",

@@ -59,7 +59,7 @@ impl MemsGeometry {
                         .into(),
                 ));
             }
-            if joint.parent_body
+            if model.link_of(joint.parent_body)
                 != if j == 0 {
                     0
                 } else {
@@ -68,12 +68,15 @@ impl MemsGeometry {
             {
                 return Err(err("the machine is not a serial chain".into()));
             }
+            // The link's chips: on its body, or on a part of it beyond a compliant hinge (the
+            // estimators take the link as rigid; its bending is then their error).
             let body = joint.child_body;
             let on_body: Vec<usize> = (0..sensors.chips.len())
-                .filter(|&k| sensors.chips[k].body == body)
+                .filter(|&k| model.link_of(sensors.chips[k].body) == body)
                 .collect();
+            let x_ls = |k: usize| model.x_link_body(sensors.chips[k].body) * sensors.chips[k].x_bs;
             let has = |k: usize, a: Axis| sensors.chips[k].spec.axes.contains(&a);
-            let aligned = |k: usize| sensors.chips[k].x_bs.rotation.angle() < 1e-9;
+            let aligned = |k: usize| x_ls(k).rotation.angle() < 1e-9;
             let p = *on_body
                 .iter()
                 .find(|&&k| [Axis::Ay, Axis::Az, Axis::Gx].iter().all(|&a| has(k, a)) && aligned(k))
@@ -92,8 +95,8 @@ impl MemsGeometry {
                         model.bodies[body].name
                     ))
                 })?;
-            let d_p = sensors.chips[p].x_bs.translation.vector;
-            let delta = sensors.chips[p1].x_bs.translation.vector - d_p;
+            let d_p = x_ls(p).translation.vector;
+            let delta = x_ls(p1).translation.vector - d_p;
             links.push(LinkSensors {
                 p,
                 p1,
@@ -101,7 +104,9 @@ impl MemsGeometry {
                 delta,
                 p1_y: has(p1, Axis::Ay),
                 p1_z: has(p1, Axis::Az),
-                origin_in_parent: joint.x_pj.translation.vector,
+                origin_in_parent: (model.x_link_body(joint.parent_body) * joint.x_pj)
+                    .translation
+                    .vector,
             });
         }
         Ok(MemsGeometry { links })

@@ -34,7 +34,7 @@ impl MachineModel {
         axes: &mut Vec<(Vector3<f64>, Vector3<f64>)>,
     ) {
         axes.clear();
-        axes.extend((0..self.joints.len()).map(|j| self.joint_axis_world(j, x_wb)));
+        axes.extend((0..self.n_coords()).map(|j| self.joint_axis_world(j, x_wb)));
     }
 
     /// Body b's world inertia about its centre of mass, and the linear and angular
@@ -56,7 +56,7 @@ impl MachineModel {
             if !self.moves(j, b) {
                 continue;
             }
-            match self.joints[j].kind {
+            match self.coord(j).kind {
                 JointKind::Prismatic => jv[j] = *a,
                 JointKind::Revolute | JointKind::Continuous => {
                     jv[j] = a.cross(&(c - o));
@@ -89,7 +89,7 @@ impl MachineModel {
 
     /// Joint-space mass matrix at the bodies' world poses (see [`MachineModel::mass_matrix`]).
     pub fn mass_matrix_at_poses(&self, x_wb: &[Isometry3<f64>]) -> DMatrix<f64> {
-        let n = self.joints.len();
+        let n = self.n_coords();
         let mut axes = Vec::new();
         self.joint_axes_into(x_wb, &mut axes);
         let (mut jv, mut jw) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
@@ -114,7 +114,7 @@ impl MachineModel {
         scratch: &mut DynamicsScratch,
         qdd: &mut [f64],
     ) -> Option<()> {
-        let n = self.joints.len();
+        let n = self.n_coords();
         let s = scratch;
         s.zeros.resize(n, 0.0);
         s.jv.resize(n, Vector3::zeros());

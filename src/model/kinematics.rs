@@ -75,7 +75,8 @@ impl MachineModel {
     ) {
         out.clear();
         out.resize(self.bodies.len(), BodyMotion::rest());
-        for (j, joint) in self.joints.iter().enumerate() {
+        for &j in self.coord_order() {
+            let joint = self.coord(j);
             let p = out[joint.parent_body];
             let x_wc = x_wb[joint.child_body];
             let a = x_wc.rotation * joint.axis_j.into_inner();

@@ -5,6 +5,13 @@
 //! the multibody simulates: `bodies[0]` is the root (fixed to the world), and movable joint `j`
 //! carries body `j + 1`. Every URDF link stays addressable as a [`Frame`] on its body.
 //!
+//! A joint with a `<boomlab:compliance>` element in the URDF is a *compliant* joint: a link's
+//! bending mode lumped into a spring-damper hinge inside the link. Compliant joints are
+//! coordinates of the multibody like any other, but they are not the machine's joints: they are
+//! kept apart in [`MachineModel::flex`], and their coordinates follow the machine joints' in
+//! every coordinate vector (index `joints.len() + i` for `flex[i]`). Everything that controls,
+//! senses or scores the machine reads `joints`; the dynamics read all coordinates.
+//!
 //! Frames and names follow `p_ab_c` = position of b from a, expressed in c; `x_ab` = pose of
 //! frame b in frame a. A child body's frame is its joint frame, so at q = 0 the child frame is the
 //! URDF joint origin in the parent body frame.
@@ -92,6 +99,18 @@ pub struct Joint {
     pub velocity: f64,
     /// Viscous joint damping from the URDF's `<dynamics damping>` (N m s/rad or N s/m).
     pub damping: f64,
+    /// The spring of a compliant joint (its `<boomlab:compliance>`); `None` for a machine joint.
+    pub compliance: Option<Compliance>,
+}
+
+/// A compliant joint's spring-damper about (along) its axis, acting between its two bodies:
+/// τ = −stiffness·q − damping·q̇, with q = 0 the undeflected link.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Compliance {
+    /// N m/rad (revolute) or N/m (prismatic).
+    pub stiffness: f64,
+    /// N m s/rad or N s/m.
+    pub damping: f64,
 }
 
 /// A named frame (every URDF link) fixed on a body.
@@ -103,39 +122,127 @@ pub struct Frame {
     pub x_bf: Isometry3<f64>,
 }
 
-/// The machine: bodies, movable joints (in tree order, parents first) and frames.
+/// The machine: bodies, movable joints (in tree order, parents first), compliant joints and
+/// frames.
 #[derive(Clone, Debug)]
 pub struct MachineModel {
     pub name: String,
+    /// `bodies[b].joint` is the coordinate index of the joint that carries body b.
     pub bodies: Vec<Body>,
+    /// The machine's joints (coordinates `0..joints.len()`).
     pub joints: Vec<Joint>,
+    /// The compliant joints (coordinates `joints.len()..`), in tree order.
+    pub flex: Vec<Joint>,
     pub frames: Vec<Frame>,
-    /// `ancestors[b][j]`: movable joint j lies between the root and body b.
+    /// `ancestors[b][k]`: coordinate k's joint lies between the root and body b.
     ancestors: Vec<Vec<bool>>,
+    /// Every coordinate, parents before children.
+    order: Vec<usize>,
 }
 
 impl MachineModel {
+    /// `joints` and `flex` each in tree order; `order` lists all coordinates parents first.
     pub(crate) fn new(
         name: String,
         bodies: Vec<Body>,
         joints: Vec<Joint>,
+        flex: Vec<Joint>,
         frames: Vec<Frame>,
+        order: Vec<usize>,
     ) -> Self {
-        let mut ancestors = vec![vec![false; joints.len()]; bodies.len()];
-        for b in 1..bodies.len() {
-            let j = bodies[b].joint.expect("non-root body without a joint");
-            let parent = joints[j].parent_body;
-            let mut row = ancestors[parent].clone();
-            row[j] = true;
-            ancestors[b] = row;
+        let n = joints.len() + flex.len();
+        let coord = |k: usize| {
+            if k < joints.len() {
+                &joints[k]
+            } else {
+                &flex[k - joints.len()]
+            }
+        };
+        let mut ancestors = vec![vec![false; n]; bodies.len()];
+        for &k in &order {
+            let joint = coord(k);
+            let mut row = ancestors[joint.parent_body].clone();
+            row[k] = true;
+            ancestors[joint.child_body] = row;
         }
         MachineModel {
             name,
             bodies,
             joints,
+            flex,
             frames,
             ancestors,
+            order,
         }
+    }
+
+    /// Number of coordinates: the machine joints and the compliant joints.
+    pub fn n_coords(&self) -> usize {
+        self.joints.len() + self.flex.len()
+    }
+
+    /// The joint of coordinate k: a machine joint, or a compliant one past `joints.len()`.
+    pub fn coord(&self, k: usize) -> &Joint {
+        if k < self.joints.len() {
+            &self.joints[k]
+        } else {
+            &self.flex[k - self.joints.len()]
+        }
+    }
+
+    /// Coordinates in tree order (parents first).
+    pub fn coord_order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// Index of the compliant joint named `name` in [`MachineModel::flex`].
+    pub fn flex_index(&self, name: &str) -> Option<usize> {
+        self.flex.iter().position(|j| j.name == name)
+    }
+
+    /// The body of the rigid link body b belongs to: b itself, or, for a body carried by a
+    /// compliant joint, the link the hinge sits in (followed inwards to a machine joint's body
+    /// or the root).
+    pub fn link_of(&self, mut b: usize) -> usize {
+        while let Some(k) = self.bodies[b].joint.filter(|&k| k >= self.joints.len()) {
+            b = self.coord(k).parent_body;
+        }
+        b
+    }
+
+    /// Pose of body b's frame in the frame of its rigid link ([`MachineModel::link_of`]) with
+    /// the compliant joints undeflected: where a part of a flexible link sits on the rigid one.
+    pub fn x_link_body(&self, mut b: usize) -> Isometry3<f64> {
+        let mut x = Isometry3::identity();
+        while let Some(k) = self.bodies[b].joint.filter(|&k| k >= self.joints.len()) {
+            let joint = self.coord(k);
+            x = joint.x_pj * x;
+            b = joint.parent_body;
+        }
+        x
+    }
+
+    /// Where a point given on body b at `x_bp` (its pose in b's frame) is mounted: on b, or,
+    /// where it lies beyond a compliant hinge of b (further out than the hinge, along the line
+    /// from b's origin to the hinge), on the hinge's outer part, re-expressed there (undeflected).
+    /// So a chip 1.33 m along a link whose hinge is at 1.13 m rides on the flexible part.
+    pub fn mount(&self, mut b: usize, mut x_bp: Isometry3<f64>) -> (usize, Isometry3<f64>) {
+        'outer: loop {
+            for hinge in self.flex.iter().filter(|h| h.parent_body == b) {
+                let h = hinge.x_pj.translation.vector;
+                if h.norm() > 1e-9 && (x_bp.translation.vector - h).dot(&h.normalize()) > 1e-9 {
+                    x_bp = hinge.x_pj.inverse() * x_bp;
+                    b = hinge.child_body;
+                    continue 'outer;
+                }
+            }
+            return (b, x_bp);
+        }
+    }
+
+    /// Each coordinate's spring stiffness (0 for the machine joints).
+    pub fn coord_stiffness(&self, k: usize) -> f64 {
+        self.coord(k).compliance.map_or(0.0, |c| c.stiffness)
     }
 
     pub fn joint_index(&self, name: &str) -> Option<usize> {
@@ -146,14 +253,15 @@ impl MachineModel {
         self.frames.iter().find(|f| f.name == name)
     }
 
-    /// Whether joint `j` moves body `b`.
+    /// Whether coordinate `j` moves body `b`.
     pub fn moves(&self, j: usize, b: usize) -> bool {
         self.ancestors[b][j]
     }
 
-    /// Pose of the joint motion for coordinate q: rotation about, or translation along, the axis.
+    /// Pose of the joint motion of coordinate j for q: rotation about, or translation along,
+    /// the axis.
     pub fn joint_motion(&self, j: usize, q: f64) -> Isometry3<f64> {
-        let joint = &self.joints[j];
+        let joint = self.coord(j);
         match joint.kind {
             JointKind::Revolute | JointKind::Continuous => Isometry3::from_parts(
                 Translation3::identity(),
@@ -166,12 +274,15 @@ impl MachineModel {
         }
     }
 
-    /// World poses of all bodies for joint coordinates q (root at the world origin).
+    /// World poses of all bodies for coordinates q (root at the world origin); coordinates
+    /// past the end of q (compliant joints, where q holds the machine joints only) are 0.
     pub fn body_poses(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
         let mut x_wb = vec![Isometry3::identity(); self.bodies.len()];
-        for (j, joint) in self.joints.iter().enumerate() {
+        for &j in &self.order {
+            let joint = self.coord(j);
+            let qj = q.get(j).copied().unwrap_or(0.0);
             x_wb[joint.child_body] =
-                x_wb[joint.parent_body] * joint.x_pj * self.joint_motion(j, q[j]);
+                x_wb[joint.parent_body] * joint.x_pj * self.joint_motion(j, qj);
         }
         x_wb
     }
@@ -181,13 +292,13 @@ impl MachineModel {
         x_wb[frame.body] * frame.x_bf
     }
 
-    /// World position and axis of joint j, given body poses.
+    /// World position and axis of coordinate j's joint, given body poses.
     pub fn joint_axis_world(
         &self,
         j: usize,
         x_wb: &[Isometry3<f64>],
     ) -> (Vector3<f64>, Vector3<f64>) {
-        let joint = &self.joints[j];
+        let joint = self.coord(j);
         let x_wj = x_wb[joint.child_body];
         (
             x_wj.translation.vector,
@@ -207,17 +318,18 @@ impl MachineModel {
             return Vector3::zeros();
         }
         let (o_w, a_w) = self.joint_axis_world(j, x_wb);
-        match self.joints[j].kind {
+        match self.coord(j).kind {
             JointKind::Revolute | JointKind::Continuous => a_w.cross(&(p_w - o_w)),
             JointKind::Prismatic => a_w,
         }
     }
 
-    /// Generalized gravity force τ_g (N m or N) at q: the joint efforts gravity exerts, so that
-    /// a holding actuator must supply −τ_g. `g_w` is the gravity vector (m/s²).
+    /// Generalized gravity force τ_g (N m or N) at q, one per coordinate: the joint efforts
+    /// gravity exerts, so that a holding actuator must supply −τ_g. `g_w` is the gravity
+    /// vector (m/s²).
     pub fn gravity_torques(&self, q: &[f64], g_w: &Vector3<f64>) -> Vec<f64> {
         let x_wb = self.body_poses(q);
-        (0..self.joints.len())
+        (0..self.n_coords())
             .map(|j| {
                 (1..self.bodies.len())
                     .map(|b| {
@@ -237,8 +349,9 @@ impl MachineModel {
         self.mass_matrix_at_poses(&self.body_poses(q))
     }
 
-    /// Total mechanical energy (kinetic + gravitational potential, J) at (q, qd), from the model
-    /// alone: kinetic energy from body Jacobians, potential relative to the root origin.
+    /// Total mechanical energy (kinetic + gravitational potential + the compliant joints'
+    /// springs, J) at (q, qd), from the model alone: kinetic energy from body Jacobians,
+    /// potential relative to the root origin.
     pub fn mechanical_energy(&self, q: &[f64], qd: &[f64], g_w: &Vector3<f64>) -> f64 {
         let x_wb = self.body_poses(q);
         let mut energy = 0.0;
@@ -247,23 +360,27 @@ impl MachineModel {
             let c_w = (x_wb[b] * nalgebra::Point3::from(body.p_bc_b)).coords;
             let mut v = Vector3::zeros();
             let mut w = Vector3::zeros();
-            for j in 0..self.joints.len() {
+            for j in 0..self.n_coords() {
                 if !self.moves(j, b) {
                     continue;
                 }
                 let (o_w, a_w) = self.joint_axis_world(j, &x_wb);
-                match self.joints[j].kind {
+                let qdj = qd.get(j).copied().unwrap_or(0.0);
+                match self.coord(j).kind {
                     JointKind::Revolute | JointKind::Continuous => {
-                        v += a_w.cross(&(c_w - o_w)) * qd[j];
-                        w += a_w * qd[j];
+                        v += a_w.cross(&(c_w - o_w)) * qdj;
+                        w += a_w * qdj;
                     }
-                    JointKind::Prismatic => v += a_w * qd[j],
+                    JointKind::Prismatic => v += a_w * qdj,
                 }
             }
             let r = x_wb[b].rotation.to_rotation_matrix();
             let i_w = r.matrix() * body.inertia_c_b * r.matrix().transpose();
             energy += 0.5 * body.mass_kg * v.norm_squared() + 0.5 * w.dot(&(i_w * w));
             energy -= body.mass_kg * g_w.dot(&c_w);
+        }
+        for k in self.joints.len()..self.n_coords().min(q.len()) {
+            energy += 0.5 * self.coord_stiffness(k) * q[k] * q[k];
         }
         energy
     }

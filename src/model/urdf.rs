@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::{Body, Frame, Joint, JointKind, MachineModel, Shape, ShapeKind};
+use super::{Body, Compliance, Frame, Joint, JointKind, MachineModel, Shape, ShapeKind};
 use crate::error::{Error, Result, UrdfIssue};
 
 /// Deepest XML element nesting accepted. A URDF needs about five levels; urdf-rs overflows its
@@ -34,7 +34,95 @@ pub fn load_str(text: &str, file: &Path) -> Result<MachineModel> {
             one_line(&e.to_string())
         )))
     })?;
-    convert(&robot).map_err(err)
+    let compliance = compliance_elements(text).map_err(err)?;
+    convert(&robot, &compliance).map_err(err)
+}
+
+/// The extension element that makes a joint compliant (a link's bending mode lumped into a
+/// spring-damper hinge): `<boomlab:compliance stiffness="…" damping="…"/>` inside a revolute or
+/// prismatic `<joint>`, with `xmlns:boomlab` declared on `<robot>` (any URI). stiffness in
+/// N m/rad (N/m), > 0; damping in N m s/rad (N s/m), ≥ 0, default 0. urdf-rs skips the element;
+/// it is read here.
+pub const COMPLIANCE_ELEMENT: &str = "boomlab:compliance";
+
+/// The `<boomlab:compliance>` of every joint that has one, by joint name.
+fn compliance_elements(text: &str) -> std::result::Result<HashMap<String, Compliance>, UrdfIssue> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut out = HashMap::new();
+    let mut joint: Option<String> = None;
+    let bad = |m: String| UrdfIssue::msg(format!("not a valid URDF: {m}"));
+    loop {
+        let event = reader
+            .read_event()
+            .map_err(|e| bad(format!("{e} at byte {}", reader.error_position())))?;
+        match event {
+            Event::Start(ref e) | Event::Empty(ref e) => {
+                let name = e.name();
+                let tag = std::str::from_utf8(name.as_ref()).unwrap_or("");
+                let attr = |key: &str| -> std::result::Result<Option<String>, UrdfIssue> {
+                    for a in e.attributes() {
+                        let a = a.map_err(|err| bad(format!("<{tag}>: {err}")))?;
+                        if a.key.as_ref() == key.as_bytes() {
+                            let v = a
+                                .unescape_value()
+                                .map_err(|err| bad(format!("<{tag}> {key}: {err}")))?;
+                            return Ok(Some(v.into_owned()));
+                        }
+                    }
+                    Ok(None)
+                };
+                if tag == "joint" {
+                    if matches!(event, Event::Start(_)) {
+                        joint = attr("name")?;
+                    }
+                } else if tag == COMPLIANCE_ELEMENT {
+                    let Some(j) = joint.clone() else {
+                        return Err(UrdfIssue::msg(format!(
+                            "<{COMPLIANCE_ELEMENT}> must sit inside a <joint>"
+                        )));
+                    };
+                    let at = |m: String| UrdfIssue::at(format!("joint `{j}`"), m);
+                    let number = |key: &str, need: bool| {
+                        let Some(v) = attr(key)? else {
+                            return if need {
+                                Err(at(format!("<{COMPLIANCE_ELEMENT}> needs `{key}`")))
+                            } else {
+                                Ok(0.0)
+                            };
+                        };
+                        v.trim().parse::<f64>().map_err(|_| {
+                            at(format!(
+                                "<{COMPLIANCE_ELEMENT}> {key}: `{v}` is not a number"
+                            ))
+                        })
+                    };
+                    let stiffness = number("stiffness", true)?;
+                    let damping = number("damping", false)?;
+                    if !(stiffness.is_finite() && stiffness > 0.0) {
+                        return Err(at(format!(
+                            "<{COMPLIANCE_ELEMENT}> stiffness must be positive, got {stiffness}"
+                        )));
+                    }
+                    if !(damping.is_finite() && damping >= 0.0) {
+                        return Err(at(format!(
+                            "<{COMPLIANCE_ELEMENT}> damping must be finite and not negative, got {damping}"
+                        )));
+                    }
+                    if out
+                        .insert(j.clone(), Compliance { stiffness, damping })
+                        .is_some()
+                    {
+                        return Err(at(format!("has two <{COMPLIANCE_ELEMENT}> elements")));
+                    }
+                }
+            }
+            Event::End(ref e) if e.name().as_ref() == b"joint" => joint = None,
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    Ok(out)
 }
 
 fn one_line(s: &str) -> String {
@@ -260,7 +348,34 @@ impl MassAcc {
     }
 }
 
-fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, UrdfIssue> {
+fn convert(
+    robot: &urdf_rs::Robot,
+    compliance: &HashMap<String, Compliance>,
+) -> std::result::Result<MachineModel, UrdfIssue> {
+    for name in compliance.keys() {
+        match robot.joints.iter().find(|j| &j.name == name) {
+            None => {
+                return Err(UrdfIssue::msg(format!(
+                    "<{COMPLIANCE_ELEMENT}> in joint `{name}`, which is not in the robot"
+                )))
+            }
+            Some(j)
+                if !matches!(
+                    j.joint_type,
+                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+                ) =>
+            {
+                return Err(UrdfIssue::at(
+                    format!("joint `{name}`"),
+                    format!(
+                        "<{COMPLIANCE_ELEMENT}> needs a revolute or prismatic joint, not {:?}",
+                        j.joint_type
+                    ),
+                ))
+            }
+            _ => {}
+        }
+    }
     let LinkTree {
         link_ix,
         children,
@@ -309,6 +424,7 @@ fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, UrdfIssu
                     effort: j.limit.effort,
                     velocity: j.limit.velocity,
                     damping: j.dynamics.as_ref().map_or(0.0, |d| d.damping),
+                    compliance: compliance.get(&j.name).copied(),
                 });
             }
             visited += 1;
@@ -387,11 +503,34 @@ fn convert(robot: &urdf_rs::Robot) -> std::result::Result<MachineModel, UrdfIssu
             x_bf: x_bf_of[li],
         })
         .collect();
+    // The machine joints first, then the compliant ones, each in tree order; `order` keeps the
+    // tree order of all.
+    let n_machine = joints.iter().filter(|j| j.compliance.is_none()).count();
+    let (mut next_machine, mut next_flex) = (0, n_machine);
+    let coord_of: Vec<usize> = joints
+        .iter()
+        .map(|j| {
+            let c = if j.compliance.is_none() {
+                &mut next_machine
+            } else {
+                &mut next_flex
+            };
+            *c += 1;
+            *c - 1
+        })
+        .collect();
+    for b in &mut bodies {
+        b.joint = b.joint.map(|j| coord_of[j]);
+    }
+    let (flex, machine): (Vec<Joint>, Vec<Joint>) =
+        joints.into_iter().partition(|j| j.compliance.is_some());
     Ok(MachineModel::new(
         robot.name.clone(),
         bodies,
-        joints,
+        machine,
+        flex,
         frames,
+        coord_of,
     ))
 }
 

@@ -144,9 +144,10 @@ impl Physics {
             }
             body_handles.push(handle);
         }
-        let mut joint_handles = Vec::with_capacity(model.joints.len());
-        let mut coord_index = Vec::with_capacity(model.joints.len());
-        for (j, joint) in model.joints.iter().enumerate() {
+        // Inserted parents first; stored by coordinate (machine joints, then compliant ones).
+        let mut by_coord = Vec::with_capacity(model.n_coords());
+        for &j in model.coord_order() {
+            let joint = model.coord(j);
             // Rapier's joint axis is the local X of the joint frames: rotate X onto the URDF axis.
             let align = UnitQuaternion::rotation_between(&Vector3::x(), &joint.axis_j)
                 .unwrap_or_else(|| {
@@ -175,9 +176,11 @@ impl Physics {
                     true,
                 )
                 .expect("a URDF tree never closes a multibody loop");
-            joint_handles.push(handle);
-            coord_index.push(idx);
+            by_coord.push((j, handle, idx));
         }
+        by_coord.sort_by_key(|c| c.0);
+        let joint_handles = by_coord.iter().map(|c| c.1).collect();
+        let coord_index = by_coord.iter().map(|c| c.2).collect();
         // Mass properties (the URDF inertials) must be in place before the first forward
         // kinematics and the first force: both use the bodies' centres of mass.
         for &h in &body_handles {
@@ -216,14 +219,20 @@ impl Physics {
         };
         physics.set_joint_positions(q0);
         // Rapier gives every angular DOF a default damping of 0.1; the machine's own (URDF
-        // <dynamics damping>, else none) replaces it.
-        physics.base_damping = model.joints.iter().map(|j| j.damping).collect();
+        // <dynamics damping>, else none, plus a compliant joint's damper) replaces it.
+        physics.base_damping = (0..model.n_coords())
+            .map(|k| {
+                let j = model.coord(k);
+                j.damping + j.compliance.map_or(0.0, |c| c.damping)
+            })
+            .collect();
         let base = physics.base_damping.clone();
         physics.set_joint_damping(&base);
         physics
     }
 
-    /// The URDF damping of each joint (N m s/rad or N s/m).
+    /// The damping of each coordinate (N m s/rad or N s/m): the URDF's, and a compliant
+    /// joint's damper.
     pub fn base_damping(&self) -> &[f64] {
         &self.base_damping
     }
@@ -238,9 +247,10 @@ impl Physics {
         }
     }
 
-    /// World origin and axis of joint j (the child body's frame is the joint frame).
+    /// World origin and axis of coordinate j's joint (the child body's frame is the joint
+    /// frame).
     pub fn joint_axis_world(&self, model: &MachineModel, j: usize) -> (Vector3<f64>, Vector3<f64>) {
-        let joint = &model.joints[j];
+        let joint = model.coord(j);
         let x = self.body_pose(joint.child_body);
         (x.translation.vector, x.rotation * joint.axis_j.into_inner())
     }
@@ -348,6 +358,14 @@ impl Physics {
             return;
         }
         self.bodies[self.body_handles[b]].add_force_at_point(v_to_r(f_w), v_to_r(p_w), false);
+    }
+
+    /// Adds a world torque on body `b` (ignored on the fixed root).
+    pub fn add_torque(&mut self, b: usize, t_w: &Vector3<f64>) {
+        if b == 0 {
+            return;
+        }
+        self.bodies[self.body_handles[b]].add_torque(v_to_r(t_w), false);
     }
 
     /// Advances the multibody by one time step.

@@ -50,6 +50,11 @@ pub struct Scene {
     /// `J_cyl_base` and `J_cyl_rod` gets one with default parameters; an entry overrides them.
     #[serde(default)]
     pub actuators: BTreeMap<String, ActuatorScene>,
+    /// The compliant joints' springs by joint name (a URDF joint with `<boomlab:compliance>`):
+    /// an entry replaces the URDF's stiffness and damping by a lumped-mode frequency and
+    /// damping ratio.
+    #[serde(default)]
+    pub compliance: BTreeMap<String, ComplianceScene>,
     /// Open-loop valve commands by joint name: the sum of the listed signals, clamped to ±1.
     #[serde(default)]
     pub inputs: BTreeMap<String, Vec<Signal>>,
@@ -72,6 +77,48 @@ pub struct Scene {
     pub wire: Option<crate::control::wire::WireScene>,
     #[serde(default)]
     pub output: Output,
+}
+
+/// A compliant joint's lumped mode, as a frequency and a damping ratio. Both are *clamped*
+/// figures: the mode of the hinge alone, with every other coordinate held at the initial pose,
+/// so that with J the hinge's inertia there (the mass-matrix diagonal), the stiffness is
+/// K = J (2π f)² and the damping c = 2 ζ √(K J). With the hydraulics on the machine's own mode
+/// lies lower (the oil columns are springs in series).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ComplianceScene {
+    /// Clamped frequency (Hz), > 0; absent: the URDF's stiffness.
+    pub frequency_hz: Option<f64>,
+    /// Damping ratio, ≥ 0; absent: the URDF's damping.
+    pub damping_ratio: Option<f64>,
+}
+
+impl Scene {
+    /// The machine with the scene's `compliance` entries applied to its compliant joints, at
+    /// the initial pose `q0` (machine joints; the hinges undeflected).
+    pub fn apply_compliance(&self, model: &mut MachineModel, q0: &[f64]) {
+        if self.compliance.is_empty() {
+            return;
+        }
+        let m = model.mass_matrix(q0);
+        let n = model.joints.len();
+        for (name, c) in &self.compliance {
+            let Some(i) = model.flex_index(name) else {
+                continue; // refused by validation
+            };
+            let j = m[(n + i, n + i)];
+            let spring = model.flex[i]
+                .compliance
+                .as_mut()
+                .expect("a compliant joint");
+            if let Some(f) = c.frequency_hz {
+                spring.stiffness = j * (std::f64::consts::TAU * f).powi(2);
+            }
+            if let Some(z) = c.damping_ratio {
+                spring.damping = 2.0 * z * (spring.stiffness * j).sqrt();
+            }
+        }
+    }
 }
 
 fn default_machine() -> PathBuf {
@@ -139,7 +186,8 @@ impl Default for PhysicsScene {
 #[serde(deny_unknown_fields, default)]
 pub struct Initial {
     /// Initial joint coordinates by joint name (rad or m); missing joints start at 0 (or at
-    /// the nearest limit if 0 is outside them). The run starts at rest.
+    /// the nearest limit if 0 is outside them). The run starts at rest. A compliant joint
+    /// listed here starts at that deflection (a pluck) instead of its static one.
     pub positions: BTreeMap<String, f64>,
 }
 

@@ -60,6 +60,11 @@ impl Scene {
         }
         for (name, q) in &self.initial.positions {
             let field = format!("initial.positions.{name}");
+            if model.flex_index(name).is_some() {
+                // A compliant joint's initial deflection (a pluck): any finite value.
+                finite(*q, &field)?;
+                continue;
+            }
             let j = model.joint_index(name).ok_or_else(|| {
                 Invalid::at(&field, format!("the machine has no movable joint `{name}`"))
             })?;
@@ -477,6 +482,37 @@ impl Scene {
         }
         if model.joints.is_empty() {
             return Err("the machine has no movable joint".into());
+        }
+        self.validate_compliance(model)
+    }
+
+    fn validate_compliance(&self, model: &MachineModel) -> std::result::Result<(), Invalid> {
+        for (name, c) in &self.compliance {
+            if model.flex_index(name).is_none() {
+                let have: Vec<&str> = model.flex.iter().map(|j| j.name.as_str()).collect();
+                return Err(Invalid::at(
+                    format!("compliance.{name}"),
+                    if have.is_empty() {
+                        "the machine has no compliant joint (a URDF joint with <boomlab:compliance>)".to_string()
+                    } else {
+                        format!(
+                            "no compliant joint `{name}` (the machine has {})",
+                            have.join(", ")
+                        )
+                    },
+                ));
+            }
+            if let Some(f) = c.frequency_hz {
+                positive(f, &format!("compliance.{name}.frequency_hz"))?;
+            }
+            if let Some(z) = c.damping_ratio {
+                if !(z.is_finite() && z >= 0.0) {
+                    return Err(Invalid::at(
+                        format!("compliance.{name}.damping_ratio"),
+                        format!("must be finite and not negative, got {z}"),
+                    ));
+                }
+            }
         }
         Ok(())
     }

@@ -337,12 +337,18 @@ impl SensorsScene {
                     format!("sensor `{}` has no axes", c.name),
                 ));
             }
+            // The body it is mounted on (the outer part of a flexible link beyond a hinge).
+            let (mount_body, x_bp) = model.mount(
+                frame.body,
+                frame.x_bf * nalgebra::Translation3::from(Vector3::from(c.position_m)),
+            );
+            let p_b = x_bp.translation.vector;
             // On the link: inside the bounding box of the link's shapes, widened by 0.2 m for
             // brackets (the paper's chips sit up to 0.12 m above the boom's top face).
-            let body = &model.bodies[frame.body];
+            let body = &model.bodies[mount_body];
             let shapes: Vec<_> = body.visuals.iter().chain(&body.collisions).collect();
             if !shapes.is_empty() {
-                let p_b = frame.x_bf * nalgebra::Point3::from(Vector3::from(c.position_m));
+                let p_b = nalgebra::Point3::from(p_b);
                 let inside = shapes.iter().any(|s| {
                     let half = match s.kind {
                         crate::model::ShapeKind::Box { half_extents_m } => half_extents_m,
@@ -470,11 +476,12 @@ impl SensorSuite {
                         spec.rpy_rad[2],
                     ),
                 );
-                let x_bs = frame.x_bf * x_fs;
+                // Beyond a compliant hinge the chip rides on the link's outer part.
+                let (body, x_bs) = model.mount(frame.body, frame.x_bf * x_fs);
                 PlacedChip {
                     chip: MemsChip::new(&errors, rate, seed, &spec.name),
                     has: Axis::ALL.map(|a| spec.axes.contains(&a)),
-                    body: frame.body,
+                    body,
                     r_sb: x_bs.rotation.to_rotation_matrix().into_inner().transpose(),
                     x_bs,
                     spec,

@@ -57,7 +57,7 @@ pub fn body_point(model: &MachineModel, frame: &str) -> Option<BodyPoint> {
     })
 }
 
-/// ∂L/∂q_j of a cylinder at its pins' current world positions: how fast joint j lengthens it
+/// ∂L/∂q_j of a cylinder at its pins' current world positions: how fast coordinate j lengthens it
 /// (m/rad or m/m).
 pub fn cylinder_arm(model: &MachineModel, physics: &Physics, a: &ActuatorSlot, j: usize) -> f64 {
     let moves_rod = model.moves(j, a.rod.body);
@@ -66,7 +66,7 @@ pub fn cylinder_arm(model: &MachineModel, physics: &Physics, a: &ActuatorSlot, j
         return 0.0;
     }
     let (o, axis) = physics.joint_axis_world(model, j);
-    let dp = |p: &Vector3<f64>| match model.joints[j].kind {
+    let dp = |p: &Vector3<f64>| match model.coord(j).kind {
         JointKind::Prismatic => axis,
         _ => axis.cross(&(p - o)),
     };

@@ -25,9 +25,18 @@ use crate::sensors::SensorSuite;
 
 impl Sim {
     /// Builds the simulation at the scene's initial pose, in static equilibrium.
-    pub fn new(scene: &Scene, model: MachineModel) -> Result<Sim> {
+    pub fn new(scene: &Scene, mut model: MachineModel) -> Result<Sim> {
         let input_err = |msg: String| Error::scene_file(&scene.file, msg);
-        let q0 = scene.initial_positions(&model);
+        let mut q0 = scene.initial_positions(&model);
+        scene.apply_compliance(&mut model, &q0);
+        // The compliant joints start undeflected (the build settles them under the load) or
+        // where the scene plucks them.
+        q0.extend(
+            model
+                .flex
+                .iter()
+                .map(|j| scene.initial.positions.get(&j.name).copied().unwrap_or(0.0)),
+        );
         let gravity_w = Vector3::new(0.0, 0.0, -scene.physics.gravity_m_s2);
         let dt = 1.0 / scene.rates.physics_hz;
         let resolved = scene.actuators_resolved(&model);
@@ -56,7 +65,8 @@ impl Sim {
         let actuators = place_actuators(scene, &model, &q0, resolved, &input_err)?;
         let tip = body_point(&model, &scene.output.tip_frame).expect("validated tip frame");
         let plane = boom_plane(scene, &model, &q0, &gravity_w);
-        let n = model.joints.len();
+        let n = model.n_coords();
+        let nj = model.joints.len();
         let mut sim = Sim {
             steps_per_tick: (scene.rates.physics_hz / scene.rates.control_hz).round() as usize,
             model,
@@ -80,9 +90,9 @@ impl Sim {
             estimators: Vec::new(),
             estimator_kinds: Vec::new(),
             estimates: Vec::new(),
-            feedback: Feedback::new(&scene.estimation, n),
+            feedback: Feedback::new(&scene.estimation, nj),
             feedback_index: 0,
-            fb: vec![JointEstimate::default(); n],
+            fb: vec![JointEstimate::default(); nj],
             motions: Vec::new(),
             sensor_columns: Vec::new(),
             sensor_row: Vec::new(),
@@ -92,13 +102,13 @@ impl Sim {
             tip_ref: [0.0; 2],
             e_c: 0.0,
             cmd: Vec::new(),
-            u_joint: vec![None; n],
+            u_joint: vec![None; nj],
             old_lengths: Vec::new(),
             tau: vec![0.0; n],
             dynamics: Default::default(),
             arms: Vec::new(),
         };
-        sim.q_ref = sim.q.clone();
+        sim.q_ref = sim.q[..nj].to_vec();
         if let Some(p) = &scene.path {
             let boom = Boom2::from_model(&sim.model, &scene.output.tip_frame)
                 .map_err(|e| Error::scene(&scene.file, e))?;
@@ -106,16 +116,15 @@ impl Sim {
             sim.path = Some(path);
         }
         sim.update_cylinder_kinematics();
+        sim.check_flex_step()
+            .map_err(|e| Error::scene(&scene.file, e))?;
         if sim.scene.hydraulics.enabled {
             sim.check_step_stability()
                 .map_err(|e| Error::scene(&scene.file, e))?;
         }
         // The pressures that hold the pose, before anything reads the state: the chips'
         // first sample sees the machine at rest.
-        if sim.scene.hydraulics.enabled {
-            sim.set_equilibrium_pressures()
-                .map_err(|e| Error::scene(&scene.file, e))?;
-        }
+        sim.settle().map_err(|e| Error::scene(&scene.file, e))?;
         for a in &mut sim.actuators {
             a.damping_n_s_m = a.act.damping(&a.state, a.length_m, a.rate_m_s);
         }
@@ -127,7 +136,7 @@ impl Sim {
                 scene.seed,
                 scene.rates.physics_hz,
                 scene.rates.control_hz,
-                &sim.q,
+                &sim.q[..nj],
             );
             sim.sensor_columns = suite.columns(&sim.model);
             sim.sensors = Some(suite);
@@ -161,7 +170,7 @@ impl Sim {
             .position(|k| *k == scene.estimation.feedback)
             .expect("validated feedback");
         sim.estimator_kinds = kinds;
-        sim.estimates = vec![vec![JointEstimate::default(); n]; sim.estimators.len()];
+        sim.estimates = vec![vec![JointEstimate::default(); nj]; sim.estimators.len()];
         sim.control = sim.build_control()?;
         sim.position_readings = vec![0.0; sim.positions.len()];
         sim.update_reference();
@@ -227,11 +236,64 @@ impl Sim {
         Ok(None)
     }
 
+    /// The static equilibrium of the initial pose: the holding pressures, and each compliant
+    /// joint deflected until its spring carries what gravity and the cylinders put on it,
+    /// K q_f = τ_g,f + Σ_c F_c ∂L_c/∂q_f (a fixed point, iterated to rounding: the gravity
+    /// stiffness is far below any plausible K).
+    fn settle(&mut self) -> std::result::Result<(), Invalid> {
+        let hydraulics = self.scene.hydraulics.enabled;
+        let nj = self.model.joints.len();
+        let n = self.q.len();
+        for _ in 0..100 {
+            if hydraulics {
+                self.set_equilibrium_pressures()?;
+            }
+            if n == nj {
+                return Ok(());
+            }
+            let tau_g = self.model.gravity_torques(&self.q, &self.gravity_w);
+            let mut change = 0.0f64;
+            for k in nj..n {
+                if self
+                    .scene
+                    .initial
+                    .positions
+                    .contains_key(&self.model.coord(k).name)
+                {
+                    continue; // plucked
+                }
+                let cylinders: f64 = if hydraulics {
+                    self.actuators
+                        .iter()
+                        .zip(self.arms.chunks_exact(n))
+                        .map(|(a, arms)| a.force.total_n * arms[k])
+                        .sum()
+                } else {
+                    0.0
+                };
+                let stiffness = self.model.coord_stiffness(k);
+                let next = (tau_g[k] + cylinders) / stiffness;
+                change = change.max((next - self.q[k]).abs());
+                self.q[k] = next;
+            }
+            self.physics.set_joint_positions(&self.q);
+            self.update_cylinder_kinematics();
+            if change < 1e-14 {
+                break;
+            }
+        }
+        if hydraulics {
+            self.set_equilibrium_pressures()?;
+        }
+        Ok(())
+    }
+
     /// Solves the chamber pressures that hold the initial pose: cylinder forces F with
     /// Σ_c F_c ∂L_c/∂q_j = −τ_g,j (least squares), then each cylinder's pressures for its F.
     fn set_equilibrium_pressures(&mut self) -> std::result::Result<(), Invalid> {
-        let tau_g = self.model.gravity_torques(&self.q, &self.gravity_w);
+        let mut tau_g = self.model.gravity_torques(&self.q, &self.gravity_w);
         let n = self.model.joints.len();
+        tau_g.truncate(n);
         let m = self.actuators.len();
         if m == 0 {
             return Ok(());
@@ -270,6 +332,66 @@ impl Sim {
         Ok(())
     }
 
+    /// Refuses time steps a machine with compliant joints cannot be integrated with: the
+    /// springs (the hinges', and the cylinders' oil and bristles where the hydraulics are on)
+    /// are explicit in the step, so the fastest mode of the linearised machine, the largest
+    /// ω² of K v = ω² M v, must keep ω·dt < 1. (A hinge's fastest mode is not its clamped one:
+    /// the part of the link inside the hinge, light against the outer part, swings on the hinge
+    /// and the cylinder at several times the clamped frequency.)
+    fn check_flex_step(&self) -> std::result::Result<(), Invalid> {
+        let nj = self.model.joints.len();
+        let n = self.q.len();
+        if n == nj {
+            return Ok(());
+        }
+        let m = self.model.mass_matrix(&self.q);
+        let mut k = DMatrix::zeros(n, n);
+        for i in nj..n {
+            k[(i, i)] = self.model.coord_stiffness(i);
+        }
+        if self.scene.hydraulics.enabled {
+            for (a, arms) in self.actuators.iter().zip(self.arms.chunks_exact(n)) {
+                let r = DVector::from_column_slice(arms);
+                k += r.clone() * r.transpose() * cylinder_stiffness(&a.act);
+            }
+        }
+        let Some(chol) = m.cholesky() else {
+            return Err(Invalid::msg(
+                "the joint-space mass matrix is not positive definite",
+            ));
+        };
+        let l_inv = chol
+            .l()
+            .try_inverse()
+            .ok_or_else(|| Invalid::msg("the joint-space mass matrix is singular"))?;
+        let a = &l_inv * k * l_inv.transpose();
+        let a = (&a + a.transpose()) * 0.5;
+        let eig = a.symmetric_eigen();
+        let (imax, lmax) =
+            eig.eigenvalues.iter().enumerate().fold(
+                (0, 0.0),
+                |acc, (i, &l)| if l > acc.1 { (i, l) } else { acc },
+            );
+        let omega = lmax.max(0.0).sqrt();
+        let dt = self.physics.dt();
+        if omega * dt >= 1.0 {
+            // Name the coordinate that moves most in the mode (v = L⁻ᵀ u).
+            let v = l_inv.transpose() * eig.eigenvectors.column(imax);
+            let c = v.iamax();
+            return Err(Invalid::at(
+                "rates.physics_hz",
+                format!(
+                    "the machine's stiffest mode (mostly `{}`, with the compliant joints) is at {:.1} Hz ({omega:.0} rad/s); the {:.2} ms step needs physics_hz ≥ {:.0}",
+                    self.model.coord(c).name,
+                    omega / std::f64::consts::TAU,
+                    dt * 1e3,
+                    omega.ceil()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Refuses time steps the hydraulics cannot be integrated with: the oil-spring mode of each
     /// cylinder (stiffest over its stroke, against the joint's inertia at the initial pose) must
     /// keep ω·dt < 1 for the staggered coupling, and the pressure ODE's fastest rate (the
@@ -281,20 +403,7 @@ impl Sim {
         for a in &self.actuators {
             let act = &a.act;
             let beta = act.fluid.bulk_modulus_pa;
-            let k = [0.0, act.cyl.stroke_m]
-                .iter()
-                .map(|&s| {
-                    let (va, vb) = act.chamber_volumes(act.retracted_length_m + s);
-                    beta * (act.area_a_m2.powi(2) / va + act.area_b_m2.powi(2) / vb)
-                })
-                .fold(0.0, f64::max);
-            // The LuGre bristles are a spring in parallel with the oil's while the seal sticks.
-            let fr = &act.cyl.friction;
-            let k = k + if fr.model == crate::hydraulics::FrictionModel::Lugre {
-                fr.bristle_stiffness_n_m
-            } else {
-                0.0
-            };
+            let k = cylinder_stiffness(act);
             let r = cylinder_arm(&self.model, &self.physics, a, a.joint);
             let omega = r.abs() * (k / m[(a.joint, a.joint)]).sqrt();
             if omega * dt >= 1.0 {
@@ -446,4 +555,24 @@ fn boom_plane(
     }
     .unwrap_or(Vector3::y());
     (o_w, horizontal, up)
+}
+
+/// A cylinder's stiffest spring on its rod (N/m): the oil columns at the stroke end where they
+/// are stiffest, plus the LuGre bristles, a spring in parallel with the oil's while the seal
+/// sticks.
+fn cylinder_stiffness(act: &Actuator) -> f64 {
+    let beta = act.fluid.bulk_modulus_pa;
+    let oil = [0.0, act.cyl.stroke_m]
+        .iter()
+        .map(|&s| {
+            let (va, vb) = act.chamber_volumes(act.retracted_length_m + s);
+            beta * (act.area_a_m2.powi(2) / va + act.area_b_m2.powi(2) / vb)
+        })
+        .fold(0.0, f64::max);
+    let fr = &act.cyl.friction;
+    oil + if fr.model == crate::hydraulics::FrictionModel::Lugre {
+        fr.bristle_stiffness_n_m
+    } else {
+        0.0
+    }
 }

@@ -144,18 +144,52 @@ impl Sim {
         self.physics_steps
     }
 
-    /// The true joint coordinates, rates and accelerations (rad or m, per joint): ground truth,
-    /// for scoring; a controller sees [`Sim::feedback`].
+    /// The true joint coordinates, rates and accelerations (rad or m, per machine joint):
+    /// ground truth, for scoring; a controller sees [`Sim::feedback`].
     pub fn q(&self) -> &[f64] {
-        &self.q
+        &self.q[..self.model.joints.len()]
     }
 
     pub fn qd(&self) -> &[f64] {
-        &self.qd
+        &self.qd[..self.model.joints.len()]
     }
 
     pub fn qdd(&self) -> &[f64] {
-        &self.qdd
+        &self.qdd[..self.model.joints.len()]
+    }
+
+    /// Every coordinate's position, rate and acceleration: the machine joints', then the
+    /// compliant joints' deflections ([`MachineModel::flex`] order).
+    pub fn coords(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.q, &self.qd, &self.qdd)
+    }
+
+    /// Each compliant joint's name, stiffness, damping, and clamped mode (frequency in Hz and
+    /// damping ratio, every other coordinate held at the scene's initial pose).
+    pub fn compliance_modes(&self) -> Vec<(String, f64, f64, f64, f64)> {
+        if self.model.flex.is_empty() {
+            return Vec::new();
+        }
+        let m = self
+            .model
+            .mass_matrix(&self.scene.initial_positions(&self.model));
+        let nj = self.model.joints.len();
+        self.model
+            .flex
+            .iter()
+            .enumerate()
+            .map(|(i, j)| {
+                let c = j.compliance.expect("a compliant joint");
+                let inertia = m[(nj + i, nj + i)];
+                (
+                    j.name.clone(),
+                    c.stiffness,
+                    c.damping,
+                    (c.stiffness / inertia).sqrt() / std::f64::consts::TAU,
+                    c.damping / (2.0 * (c.stiffness * inertia).sqrt()),
+                )
+            })
+            .collect()
     }
 
     /// The sensors, if the scene has them.
@@ -273,16 +307,17 @@ impl Sim {
 
     /// Reads the encoders and runs every estimator and the feedback filter for this tick.
     fn estimate(&mut self) {
+        let n = self.model.joints.len();
         if let Some(s) = &mut self.sensors {
-            s.read_encoders(&self.q);
+            s.read_encoders(&self.q[..n]);
         }
         let input = EstimatorInput {
             dt: 1.0 / self.scene.rates.control_hz,
             t: self.t_s,
             sensors: self.sensors.as_ref(),
-            q_true: &self.q,
-            qd_true: &self.qd,
-            qdd_true: &self.qdd,
+            q_true: &self.q[..n],
+            qd_true: &self.qd[..n],
+            qdd_true: &self.qdd[..n],
         };
         for (e, out) in self.estimators.iter_mut().zip(self.estimates.iter_mut()) {
             e.update(&input, out);
@@ -309,9 +344,13 @@ impl Sim {
         ((p - o).dot(h), (p - o).dot(up))
     }
 
-    /// Total mechanical energy of the multibody (J), from the physics bodies' state.
+    /// Total mechanical energy of the multibody (J), from the physics bodies' state and the
+    /// compliant joints' springs.
     pub fn mechanical_energy(&self) -> f64 {
-        self.physics.mechanical_energy(&self.model)
+        let springs: f64 = (self.model.joints.len()..self.q.len())
+            .map(|k| 0.5 * self.model.coord_stiffness(k) * self.q[k] * self.q[k])
+            .sum();
+        self.physics.mechanical_energy(&self.model) + springs
     }
 
     /// One control tick: hold `u` (one per actuator) where the controller slot does not
@@ -340,6 +379,7 @@ impl Sim {
         for (p, r) in self.positions.iter_mut().zip(&mut self.position_readings) {
             *r = p.read(&self.q, &self.qd, &self.qdd);
         }
+        let n = self.model.joints.len();
         self.u_joint.fill(None);
         if let Some(control) = &mut self.control {
             let chips = self.sensors.as_ref().map_or(&[][..], |s| &s.measured[..]);
@@ -380,7 +420,7 @@ impl Sim {
             self.fill_row();
             sink.row(&self.row)?;
             if let Some(s) = &self.sensors {
-                s.fill_row(self.t_s, &self.q, &mut self.sensor_row);
+                s.fill_row(self.t_s, &self.q[..n], &mut self.sensor_row);
                 sink.sensor_row(&self.sensor_row)?;
             }
         }

@@ -27,14 +27,21 @@ impl Sim {
 
     /// The row's channels, in the order [`Sim::fill_row`] writes them.
     pub(super) fn make_columns(&self) -> Columns {
-        let joints: Vec<String> = self.model.joints.iter().map(|j| j.name.clone()).collect();
-        let n = joints.len();
+        // Every coordinate's name: the machine joints', then the compliant joints'.
+        let joints: Vec<String> = (0..self.model.n_coords())
+            .map(|k| self.model.coord(k).name.clone())
+            .collect();
+        let n = self.model.joints.len();
         let mut c = vec![Channel::Time];
         for j in 0..n {
             c.extend(Quantity::ALL.map(|q| Channel::Joint(j, q)));
             if self.actuators.iter().any(|a| a.joint == j) {
                 c.extend(CylinderSignal::ALL.map(|s| Channel::Cylinder(j, s)));
             }
+        }
+        // The compliant joints' deflection, rate and acceleration.
+        for k in n..joints.len() {
+            c.extend(Quantity::ALL.map(|q| Channel::Joint(k, q)));
         }
         c.extend([Channel::TipX, Channel::TipY, Channel::Energy]);
         if self.path.is_some() {
@@ -72,6 +79,9 @@ impl Sim {
                     a.force.total_n,
                 ]);
             }
+        }
+        for k in self.model.joints.len()..self.q.len() {
+            row.extend([self.q[k], self.qd[k], self.qdd[k]]);
         }
         let (x, y) = self.tip_xy();
         row.extend([x, y, self.mechanical_energy()]);

@@ -5,6 +5,7 @@
 use super::actuator::cylinder_arm;
 use super::{Sim, MAX_JOINT_RATE, MAX_OVERTRAVEL_M, MAX_PRESSURE_OVER_RELIEF};
 use crate::error::{Error, Result};
+use crate::model::JointKind;
 
 impl Sim {
     /// One multibody step with the held commands, staggered like leapfrog: the forces from the
@@ -34,6 +35,7 @@ impl Sim {
             self.physics
                 .add_force_at_point(a.base.body, &-f_w, &a.p_base_w);
         }
+        self.apply_springs();
         self.physics.set_joint_damping(&self.damping);
         self.physics.step();
         let t0 = self.physics_steps as f64 * dt;
@@ -87,6 +89,9 @@ impl Sim {
                 *t += f * r - c * r * r * qd;
             }
         }
+        for k in self.model.joints.len()..n {
+            self.tau[k] -= self.model.coord_stiffness(k) * self.q[k];
+        }
         self.model
             .forward_dynamics_at_poses(
                 self.physics.body_poses(),
@@ -100,6 +105,27 @@ impl Sim {
                 t_s: self.t_s,
                 msg: "the joint-space mass matrix is not positive definite".into(),
             })
+    }
+
+    /// The compliant joints' springs, −K q, as equal and opposite efforts on the hinge's two
+    /// bodies (their dampers are in the multibody's implicit joint damping).
+    fn apply_springs(&mut self) {
+        for k in self.model.joints.len()..self.q.len() {
+            let effort = -self.model.coord_stiffness(k) * self.q[k];
+            let joint = self.model.coord(k);
+            let (o, a) = self.physics.joint_axis_world(&self.model, k);
+            let (child, parent) = (joint.child_body, joint.parent_body);
+            match joint.kind {
+                JointKind::Prismatic => {
+                    self.physics.add_force_at_point(child, &(a * effort), &o);
+                    self.physics.add_force_at_point(parent, &(a * -effort), &o);
+                }
+                JointKind::Revolute | JointKind::Continuous => {
+                    self.physics.add_torque(child, &(a * effort));
+                    self.physics.add_torque(parent, &(a * -effort));
+                }
+            }
+        }
     }
 
     /// Each cylinder's pin positions, length and rate from the multibody's pose, and its arms
@@ -133,7 +159,8 @@ impl Sim {
     /// Stops a run that has left the physical region, naming the time and the quantity.
     fn check_bounds(&self) -> Result<()> {
         let fail = |msg: String| Err(Error::Numerical { t_s: self.t_s, msg });
-        for (j, joint) in self.model.joints.iter().enumerate() {
+        for j in 0..self.q.len() {
+            let joint = self.model.coord(j);
             if !self.q[j].is_finite() || !self.qd[j].is_finite() {
                 return fail(format!(
                     "joint `{}` state is not finite (numerical blow-up)",

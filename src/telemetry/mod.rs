@@ -238,6 +238,26 @@ pub struct Summary {
     /// The model's final set point x of eq. (2) (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub corrected_set_point_m: Option<f64>,
+    /// Machines with compliant joints: each hinge's spring and its deflection over the run.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub compliance: std::collections::BTreeMap<String, ComplianceSummary>,
+}
+
+/// A compliant joint's spring, as built, and its deflection over the run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ComplianceSummary {
+    /// N m/rad (N/m), and N m s/rad (N s/m).
+    pub stiffness: f64,
+    pub damping: f64,
+    /// The clamped mode (every other coordinate held at the initial pose): frequency (Hz)
+    /// and damping ratio, the figures `compliance.<joint>` sets.
+    pub clamped_frequency_hz: f64,
+    pub damping_ratio: f64,
+    /// Deflection at the start (the static sag, or the pluck) and its largest magnitude and
+    /// its range (max − min) over the run (rad or m).
+    pub deflection_initial: f64,
+    pub deflection_max_abs: f64,
+    pub deflection_range: f64,
 }
 
 impl Summary {

@@ -114,7 +114,8 @@ impl Scenery {
                 .map(|xy| v3(&(o + h * xy[0] + up * xy[1])))
                 .collect()
         });
-        let q_channels = (0..model.joints.len())
+        // The bodies are posed from every coordinate, the compliant joints' deflections included.
+        let q_channels = (0..model.n_coords())
             .map(|j| Channel::Joint(j, Quantity::Q))
             .collect();
         Scenery {

@@ -347,12 +347,10 @@ impl Streamer {
     }
 
     fn begin(&mut self, columns: Columns) -> Result<()> {
-        let joints: Vec<String> = self
-            .scenery
-            .model
-            .joints
-            .iter()
-            .map(|j| j.name.clone())
+        // Every coordinate's name: the compliant joints' deflections are plotted too.
+        let model = &self.scenery.model;
+        let joints: Vec<String> = (0..model.n_coords())
+            .map(|k| model.coord(k).name.clone())
             .collect();
         let series: Vec<_> = columns
             .channels

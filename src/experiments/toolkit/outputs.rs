@@ -5,7 +5,7 @@ use std::path::Path;
 use crate::error::{Error, Invalid, Result};
 use crate::scene::SceneSource;
 use crate::sim::Sim;
-use crate::telemetry::{Recording, Summary};
+use crate::telemetry::{Channel, ComplianceSummary, Quantity, Recording, Summary};
 
 /// The memory the rows of one run may take (bytes): a quarter of a 24 GB machine's memory.
 pub const MAX_ROW_BYTES: f64 = 6e9;
@@ -80,7 +80,41 @@ pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: 
         h_a_m_s: drive.map(|d| d.h_a),
         h_b_m_s: drive.map(|d| d.h_b),
         corrected_set_point_m: drive.map(|d| d.corrected_set_point_m),
+        compliance: compliance_summary(sim, recording),
     }
+}
+
+/// Each compliant joint's spring and its deflection over the recorded rows.
+fn compliance_summary(
+    sim: &Sim,
+    recording: &Recording,
+) -> std::collections::BTreeMap<String, ComplianceSummary> {
+    let nj = sim.model().joints.len();
+    sim.compliance_modes()
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, stiffness, damping, f, zeta))| {
+            let q = recording
+                .try_series(Channel::Joint(nj + i, Quantity::Q))
+                .unwrap_or_default();
+            let (lo, hi) = q
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let initial = q.first().copied().unwrap_or(sim.coords().0[nj + i]);
+            let summary = ComplianceSummary {
+                stiffness,
+                damping,
+                clamped_frequency_hz: f,
+                damping_ratio: zeta,
+                deflection_initial: initial,
+                deflection_max_abs: q.iter().fold(initial.abs(), |m, v| m.max(v.abs())),
+                deflection_range: if q.is_empty() { 0.0 } else { hi - lo },
+            };
+            (name, summary)
+        })
+        .collect()
 }
 
 /// Writes `telemetry.csv`, `sensors.csv` (when the run had sensors) and `summary.json` into
