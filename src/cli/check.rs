@@ -21,11 +21,21 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
             robot,
             bodies,
             joints,
+            compliant,
             frames,
         } => println!(
-            "{file}: ok: robot `{robot}`, {bodies} bodies, {} movable joints ({}), {frames} frames",
+            "{file}: ok: robot `{robot}`, {bodies} bodies, {} movable joints ({}){}, {frames} frames",
             joints.len(),
-            joints.join(", ")
+            joints.join(", "),
+            if compliant.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    ", {} compliant joints ({})",
+                    compliant.len(),
+                    compliant.join(", ")
+                )
+            }
         ),
         Checked::Scene {
             name,

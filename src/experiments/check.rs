@@ -15,6 +15,8 @@ pub enum Checked {
         robot: String,
         bodies: usize,
         joints: Vec<String>,
+        /// The compliant joints (`<boomlab:compliance>`).
+        compliant: Vec<String>,
         frames: usize,
     },
     Scene {
@@ -46,6 +48,7 @@ pub fn check(file: &Path, sets: &[String]) -> Result<Checked> {
             robot: m.name.clone(),
             bodies: m.bodies.len(),
             joints: m.joints.iter().map(|j| j.name.clone()).collect(),
+            compliant: m.flex.iter().map(|j| j.name.clone()).collect(),
             frames: m.frames.len(),
         });
     }
