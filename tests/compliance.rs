@@ -57,6 +57,16 @@ fn urdf(swing_damping: f64) -> String {
 /// The bender plucked by 1 mrad, without gravity or hydraulics: the hinge's deflection over
 /// `ticks` control ticks at 5 kHz.
 fn pluck(name: &str, swing_damping: f64, extra: &str, seconds: f64) -> Vec<(f64, f64)> {
+    pluck_sim(name, swing_damping, extra, seconds).0
+}
+
+/// [`pluck`], with the linearised modes the simulation reports at its start (Hz).
+fn pluck_sim(
+    name: &str,
+    swing_damping: f64,
+    extra: &str,
+    seconds: f64,
+) -> (Vec<(f64, f64)>, Vec<f64>) {
     let d = tmpdir(name);
     std::fs::write(d.join("bender.urdf"), urdf(swing_damping)).unwrap();
     let p = d.join("pluck.toml");
@@ -88,13 +98,14 @@ bend = 0.001
     let (scene, model) =
         scene::load(&SceneSource::from_file(&p).unwrap(), &[]).unwrap_or_else(|e| panic!("{e}"));
     let mut sim = Sim::new(&scene, model).unwrap();
+    let modes = sim.modes_hz().to_vec();
     let mut out = Vec::new();
     for _ in 0..sim.total_ticks() {
         let (q, _, _) = sim.coords();
         out.push((sim.time_s(), q[1]));
         sim.tick(&[], &mut NullSink).unwrap();
     }
-    out
+    (out, modes)
 }
 
 /// Mean frequency (Hz) from the upward zero crossings (linearly interpolated).
@@ -118,8 +129,16 @@ fn a_free_hinge_swings_at_the_lumped_modes_analytic_frequency() {
     let msf = I2 + M2 * (B * B + L * B);
     let mff = I2 + M2 * B * B;
     let f = (K * mss / (mss * mff - msf * msf)).sqrt() / TAU;
-    let got = frequency(&pluck("free", 0.0, "", 1.0));
-    eprintln!("free: measured {got:.4} Hz, analytic {f:.4} Hz");
+    let (series, modes) = pluck_sim("free", 0.0, "", 1.0);
+    let got = frequency(&series);
+    eprintln!("free: measured {got:.4} Hz, analytic {f:.4} Hz, linearised modes {modes:?}");
+    // The linearised modes the simulation reports: the free swing (0) and this one, at the
+    // plucked pose (cos 1 mrad in M_sf moves it by ≈ 2e-6).
+    assert_eq!(modes.len(), 2);
+    assert!(
+        modes[0].abs() < 1e-6 && (modes[1] / f - 1.0).abs() < 1e-5,
+        "{modes:?}"
+    );
     assert!(
         (got / f - 1.0).abs() < 0.02,
         "free mode {got:.3} Hz, analytic {f:.3} Hz"
@@ -230,16 +249,18 @@ fn the_chips_beyond_a_hinge_see_the_bending() {
     // Rule: the chips ride on the flexible part. The lift boom's hinge plucked 1 mrad beyond
     // its sag, valves shut, ideal chips: link 2's gyro (beyond the hinge, through the tilt
     // joint) reads q̇_lift + q̇_flex + q̇_tilt to rounding, so it carries the hinge's swing (the
-    // machine joints answer it too, through the oil: measured 0.17 rad/s at the hinge against
-    // 0.13 rad/s of q̇_lift + q̇_tilt); link 1's gyro, inside the hinge, reads q̇_lift alone.
+    // machine joints answer it too, through the oil); link 1's gyro, inside the hinge, reads
+    // q̇_lift alone.
     // The paper's link1_p1 (1.33 m) is mounted on the outer part of link 1.
     let (mut scene, model) = common::load(
         "hiab_path_sfc_mems_flex.toml",
-        &[r#"sensors.preset="ideal""#],
+        // Every physics step a tick, so that the pluck's fast part (the stiff local mode,
+        // ≈ 230 Hz) is seen too.
+        &[r#"sensors.preset="ideal""#, "rates.control_hz=10000"],
     );
     scene.control = None;
     scene.path = None;
-    scene.duration_s = 0.4;
+    scene.duration_s = 0.2;
     let probe = Sim::new(&scene, model.clone()).unwrap();
     let sag = probe.coords().0[2];
     let outer = model

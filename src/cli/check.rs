@@ -43,9 +43,22 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
             control_hz,
             physics_hz,
             actuators,
+            modes_hz,
         } => println!(
-            "{file}: ok: scene `{name}`, {duration_s} s at {control_hz} Hz control / {physics_hz} Hz physics, actuators: {}",
-            actuators.join(", ")
+            "{file}: ok: scene `{name}`, {duration_s} s at {control_hz} Hz control / {physics_hz} Hz physics, actuators: {}{}",
+            actuators.join(", "),
+            if modes_hz.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; linearised modes at the start {} Hz",
+                    modes_hz
+                        .iter()
+                        .map(|f| format!("{f:.2}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }
         ),
     }
     Ok(ExitCode::SUCCESS)

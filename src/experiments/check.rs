@@ -25,6 +25,8 @@ pub enum Checked {
         control_hz: f64,
         physics_hz: f64,
         actuators: Vec<String>,
+        /// Machines with compliant joints: the linearised modes at the initial equilibrium (Hz).
+        modes_hz: Vec<f64>,
     },
 }
 
@@ -57,6 +59,7 @@ pub fn check(file: &Path, sets: &[String]) -> Result<Checked> {
     let sim = Sim::new(&scene, model)?;
     Ok(Checked::Scene {
         actuators: sim.actuators().iter().map(|a| a.name.clone()).collect(),
+        modes_hz: sim.modes_hz().to_vec(),
         name: scene.name,
         duration_s: scene.duration_s,
         control_hz: scene.rates.control_hz,

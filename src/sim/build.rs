@@ -107,6 +107,7 @@ impl Sim {
             tau: vec![0.0; n],
             dynamics: Default::default(),
             arms: Vec::new(),
+            modes_hz: Vec::new(),
         };
         sim.q_ref = sim.q[..nj].to_vec();
         if let Some(p) = &scene.path {
@@ -125,6 +126,13 @@ impl Sim {
         // The pressures that hold the pose, before anything reads the state: the chips'
         // first sample sees the machine at rest.
         sim.settle().map_err(|e| Error::scene(&scene.file, e))?;
+        if nj < n {
+            let (mut w, _) = sim
+                .linear_modes(false)
+                .map_err(|e| Error::scene(&scene.file, e))?;
+            w.sort_by(f64::total_cmp);
+            sim.modes_hz = w.iter().map(|w| w / std::f64::consts::TAU).collect();
+        }
         for a in &mut sim.actuators {
             a.damping_n_s_m = a.act.damping(&a.state, a.length_m, a.rate_m_s);
         }
@@ -339,11 +347,44 @@ impl Sim {
     /// the part of the link inside the hinge, light against the outer part, swings on the hinge
     /// and the cylinder at several times the clamped frequency.)
     fn check_flex_step(&self) -> std::result::Result<(), Invalid> {
-        let nj = self.model.joints.len();
-        let n = self.q.len();
-        if n == nj {
+        if self.q.len() == self.model.joints.len() {
             return Ok(());
         }
+        let (omegas, shapes) = self.linear_modes(true)?;
+        let (imax, omega) = omegas
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, 0.0), |acc, (i, w)| if w > acc.1 { (i, w) } else { acc });
+        let dt = self.physics.dt();
+        if omega * dt >= 1.0 {
+            // Name the coordinate that moves most in the mode.
+            let c = shapes.column(imax).iamax();
+            return Err(Invalid::at(
+                "rates.physics_hz",
+                format!(
+                    "the machine's stiffest mode (mostly `{}`, with the compliant joints) is at {:.1} Hz ({omega:.0} rad/s); the {:.2} ms step needs physics_hz ≥ {:.0}",
+                    self.model.coord(c).name,
+                    omega / std::f64::consts::TAU,
+                    dt * 1e3,
+                    omega.ceil()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The machine's linearised modes at the current pose, gravity's stiffness left out: each
+    /// ω (rad/s) and mode shape (a column, in coordinates) of K v = ω² M v, where K holds the
+    /// compliant joints' springs and, with the hydraulics on, each cylinder's spring on its
+    /// arms (r rᵀ k): `stiffest`, the stiffest over its stroke (the step check's bound), else the
+    /// oil columns at their current volumes (β at its high-pressure value) and the bristles.
+    pub(super) fn linear_modes(
+        &self,
+        stiffest: bool,
+    ) -> std::result::Result<(Vec<f64>, DMatrix<f64>), Invalid> {
+        let nj = self.model.joints.len();
+        let n = self.q.len();
         let m = self.model.mass_matrix(&self.q);
         let mut k = DMatrix::zeros(n, n);
         for i in nj..n {
@@ -352,7 +393,12 @@ impl Sim {
         if self.scene.hydraulics.enabled {
             for (a, arms) in self.actuators.iter().zip(self.arms.chunks_exact(n)) {
                 let r = DVector::from_column_slice(arms);
-                k += r.clone() * r.transpose() * cylinder_stiffness(&a.act);
+                let spring = if stiffest {
+                    cylinder_stiffness(&a.act)
+                } else {
+                    cylinder_stiffness_at(&a.act, a.length_m)
+                };
+                k += r.clone() * r.transpose() * spring;
             }
         }
         let Some(chol) = m.cholesky() else {
@@ -367,29 +413,9 @@ impl Sim {
         let a = &l_inv * k * l_inv.transpose();
         let a = (&a + a.transpose()) * 0.5;
         let eig = a.symmetric_eigen();
-        let (imax, lmax) =
-            eig.eigenvalues.iter().enumerate().fold(
-                (0, 0.0),
-                |acc, (i, &l)| if l > acc.1 { (i, l) } else { acc },
-            );
-        let omega = lmax.max(0.0).sqrt();
-        let dt = self.physics.dt();
-        if omega * dt >= 1.0 {
-            // Name the coordinate that moves most in the mode (v = L⁻ᵀ u).
-            let v = l_inv.transpose() * eig.eigenvectors.column(imax);
-            let c = v.iamax();
-            return Err(Invalid::at(
-                "rates.physics_hz",
-                format!(
-                    "the machine's stiffest mode (mostly `{}`, with the compliant joints) is at {:.1} Hz ({omega:.0} rad/s); the {:.2} ms step needs physics_hz ≥ {:.0}",
-                    self.model.coord(c).name,
-                    omega / std::f64::consts::TAU,
-                    dt * 1e3,
-                    omega.ceil()
-                ),
-            ));
-        }
-        Ok(())
+        let omegas = eig.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
+        // v = L⁻ᵀ u: the shapes in coordinates.
+        Ok((omegas, l_inv.transpose() * eig.eigenvectors))
     }
 
     /// Refuses time steps the hydraulics cannot be integrated with: the oil-spring mode of each
@@ -561,14 +587,18 @@ fn boom_plane(
 /// are stiffest, plus the LuGre bristles, a spring in parallel with the oil's while the seal
 /// sticks.
 fn cylinder_stiffness(act: &Actuator) -> f64 {
-    let beta = act.fluid.bulk_modulus_pa;
-    let oil = [0.0, act.cyl.stroke_m]
+    [0.0, act.cyl.stroke_m]
         .iter()
-        .map(|&s| {
-            let (va, vb) = act.chamber_volumes(act.retracted_length_m + s);
-            beta * (act.area_a_m2.powi(2) / va + act.area_b_m2.powi(2) / vb)
-        })
-        .fold(0.0, f64::max);
+        .map(|&s| cylinder_stiffness_at(act, act.retracted_length_m + s))
+        .fold(0.0, f64::max)
+}
+
+/// A cylinder's spring on its rod at pin-to-pin length `length_m` (N/m): the two oil columns,
+/// β (A²/V_A + a²/V_B), and the LuGre bristles.
+fn cylinder_stiffness_at(act: &Actuator, length_m: f64) -> f64 {
+    let beta = act.fluid.bulk_modulus_pa;
+    let (va, vb) = act.chamber_volumes(length_m);
+    let oil = beta * (act.area_a_m2.powi(2) / va + act.area_b_m2.powi(2) / vb);
     let fr = &act.cyl.friction;
     oil + if fr.model == crate::hydraulics::FrictionModel::Lugre {
         fr.bristle_stiffness_n_m

@@ -97,6 +97,8 @@ pub struct Sim {
     dynamics: DynamicsScratch,
     /// Each cylinder's ∂L/∂q_j at the current pose, row-major by actuator (m/rad or m/m).
     arms: Vec<f64>,
+    /// Machines with compliant joints: the linearised modes at the initial equilibrium (Hz).
+    modes_hz: Vec<f64>,
 }
 
 impl Sim {
@@ -190,6 +192,14 @@ impl Sim {
                 )
             })
             .collect()
+    }
+
+    /// Machines with compliant joints: the frequencies (Hz, ascending) of the linearised machine
+    /// at its initial equilibrium, K v = ω² M v with the hinges' springs and the cylinders' oil
+    /// columns at their volumes then (gravity's stiffness and all damping left out); empty for
+    /// a rigid machine.
+    pub fn modes_hz(&self) -> &[f64] {
+        &self.modes_hz
     }
 
     /// The sensors, if the scene has them.

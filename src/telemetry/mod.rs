@@ -241,6 +241,10 @@ pub struct Summary {
     /// Machines with compliant joints: each hinge's spring and its deflection over the run.
     #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub compliance: std::collections::BTreeMap<String, ComplianceSummary>,
+    /// Machines with compliant joints: the linearised machine's frequencies at the initial
+    /// equilibrium (Hz, ascending).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub modes_hz: Vec<f64>,
 }
 
 /// A compliant joint's spring, as built, and its deflection over the run.

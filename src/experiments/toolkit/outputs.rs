@@ -81,6 +81,7 @@ pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: 
         h_b_m_s: drive.map(|d| d.h_b),
         corrected_set_point_m: drive.map(|d| d.corrected_set_point_m),
         compliance: compliance_summary(sim, recording),
+        modes_hz: sim.modes_hz().to_vec(),
     }
 }
 
