@@ -101,3 +101,33 @@ fn noise_driven_valve_motion_limits_the_encoder_not_the_mems_feedback() {
         assert_eq!(rigs.oscillates(kp, 0.01).unwrap(), fails, "{fb:?}");
     }
 }
+
+#[test]
+fn on_the_whole_path_noise_driven_valve_motion_limits_the_encoder_too() {
+    // Rule (the paper's encoder Ka limit, Sect. III.A, on the whole path with both joints
+    // closed): at the tuned P gains and Ka 0.01 on both joints, both sources run the path
+    // stably, but the encoder's valves move more than twice as fast (RMS rate, moving or at the
+    // final rest) as the same gains fed the true motion, and the MEMS ones do not (measured:
+    // the encoder passes up to Ka 0.006 and fails from 0.008; MEMS passes to 0.012 at least).
+    use boomlab::experiments::tune::path_quiet;
+    use std::collections::BTreeMap;
+    let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
+    let (scene, model) = boomlab::scene::load(&src, &[]).unwrap();
+    for (fb, quiet) in [(EstimatorKind::Encoder, false), (EstimatorKind::Mems, true)] {
+        let t = &tuned_gains().unwrap()[fb.name()];
+        let both = |f: &dyn Fn(&str) -> f64| -> BTreeMap<String, f64> {
+            ["lift", "tilt"]
+                .iter()
+                .map(|j| (j.to_string(), f(j)))
+                .collect()
+        };
+        let (kp, ka) = (both(&|j| t[j].p_kp), both(&|_| 0.01));
+        let stable = path_quiet(&scene, &model, fb, kp.clone(), ka.clone(), 1e9);
+        assert!(stable.unwrap(), "{fb:?} is not stable");
+        assert_eq!(
+            path_quiet(&scene, &model, fb, kp, ka, 2.0).unwrap(),
+            quiet,
+            "{fb:?}"
+        );
+    }
+}

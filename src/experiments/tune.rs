@@ -38,7 +38,7 @@ use crate::model::MachineModel;
 use crate::numerics::chatter::chatter;
 use crate::scene::{self, Scene, SceneSource};
 use crate::sim::Sim;
-use crate::telemetry::NullSink;
+use crate::telemetry::{Channel, CylinderSignal, NullSink};
 
 /// The tuning experiment's move (rad) and its duration (s), and the step after it (rad).
 const MOVE_RAD: f64 = 0.25;
@@ -166,14 +166,7 @@ impl StepRig {
         }
         let (p1, p2) = (w1.1 - w1.0, w2.1 - w2.0);
         let chatter = chatter(&u_move, rate).max(chatter(&u_hold, rate));
-        let rate_rms = |u: &[f64]| {
-            let n = u.len().saturating_sub(1).max(1) as f64;
-            (u.windows(2)
-                .map(|w| ((w[1] - w[0]) * rate).powi(2))
-                .sum::<f64>()
-                / n)
-                .sqrt()
-        };
+        let rate_rms = |u: &[f64]| rate_rms(u, rate);
         Ok((
             (p2 > 2e-3 && p2 > 0.5 * p1)
                 || chatter > CHATTER_LIMIT
@@ -182,6 +175,16 @@ impl StepRig {
             [rate_rms(&u_move), rate_rms(&u_hold)],
         ))
     }
+}
+
+/// The RMS of a command's rate (1/s), sampled at `rate_hz`.
+fn rate_rms(u: &[f64], rate_hz: f64) -> f64 {
+    let n = u.len().saturating_sub(1).max(1) as f64;
+    (u.windows(2)
+        .map(|w| ((w[1] - w[0]) * rate_hz).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt()
 }
 
 /// The valve commands' rate RMS is allowed this much above the reference's (1/s) before the
@@ -339,8 +342,8 @@ fn tuning_machine(
 }
 
 /// [`tune`] with options: the noise criterion applies to the step tests (the P limit, each
-/// joint's Ka ceiling and the SFC Kp limits); the whole-path Ka scaling keeps its oscillation
-/// test.
+/// joint's Ka ceiling and the SFC Kp limits) and to the whole-path Ka scaling
+/// ([`path_quiet`]).
 pub fn tune_with(source: &SceneSource, sets: &[String], opts: &TuneOptions) -> Result<TunedGains> {
     if let Some(r) = opts.valve_noise_ratio {
         if !(r.is_finite() && r >= 1.0) {
@@ -387,11 +390,21 @@ pub fn tune_with(source: &SceneSource, sets: &[String], opts: &TuneOptions) -> R
         // the whole path (Kp at the tuned P gains, which the path check has just made stable,
         // so Ka = 0 is; the joints' single-joint ceilings scaled by one factor), and half of it
         // is kept.
-        let c = limit(0.0, 1.0, 9, |c| {
+        // With the noise criterion the path run must also keep its valves as quiet as the same
+        // gains fed the true motion (`path_quiet`), and the factor is scanned, not bisected.
+        let path_ok = |c: f64| {
             let kp = gains(&per, |g| g.p_kp);
             let ka = gains(&per, |g| c * g.sfc_ka_ceiling);
-            path_stable(&sc, &model, fb, ControllerKind::Sfc, kp, ka)
-        })?;
+            match opts.valve_noise_ratio {
+                None => path_stable(&sc, &model, fb, ControllerKind::Sfc, kp, ka),
+                Some(ratio) => path_quiet(&sc, &model, fb, kp, ka, ratio),
+            }
+        };
+        let c = if opts.valve_noise_ratio.is_some() {
+            scan_limit(0.0, 1.0, PATH_SCAN_STEP, path_ok)?
+        } else {
+            limit(0.0, 1.0, 9, path_ok)?
+        };
         for (j, g) in per.iter_mut() {
             g.sfc_ka_ceiling *= c;
             g.sfc_ka = 0.5 * g.sfc_ka_ceiling;
@@ -499,6 +512,61 @@ fn path_stable(
 ) -> Result<bool> {
     let sc = PathConfig::custom(kind, feedback, kp, ka).apply(base, model)?;
     Ok(path_run(&sc, model)?.stable)
+}
+
+/// The step of the whole-path Ka factor's scan under the noise criterion.
+pub const PATH_SCAN_STEP: f64 = 1.0 / 64.0;
+
+/// Whether the default path runs stably under SFC with `feedback` and gains (kp, ka) and, the
+/// noise criterion on the whole path, each valve command's rate RMS while the path moves and
+/// at the rest after it stays within `ratio` times that of the same gains fed the true motion,
+/// plus [`VALVE_NOISE_FLOOR`].
+pub fn path_quiet(
+    base: &Scene,
+    model: &MachineModel,
+    feedback: EstimatorKind,
+    kp: BTreeMap<String, f64>,
+    ka: BTreeMap<String, f64>,
+    ratio: f64,
+) -> Result<bool> {
+    let noise = |fb: EstimatorKind| -> Result<Option<Vec<f64>>> {
+        let sc = PathConfig::custom(ControllerKind::Sfc, fb, kp.clone(), ka.clone())
+            .apply(base, model)?;
+        let run = path_run(&sc, model)?;
+        if !run.stable {
+            return Ok(None);
+        }
+        let rate = sc.rates.control_hz;
+        let t = run.rec.series(Channel::Time);
+        let end = run.sim.path().map_or(f64::INFINITY, |p| p.end_s());
+        let start = run.sim.path().map_or(0.0, |p| p.start_s);
+        let mut out = Vec::new();
+        for a in run.sim.actuators() {
+            let u = run
+                .rec
+                .series(Channel::Cylinder(a.joint, CylinderSignal::Command));
+            let part = |keep: &dyn Fn(f64) -> bool| -> Vec<f64> {
+                u.iter()
+                    .zip(&t)
+                    .filter(|(_, &ti)| keep(ti))
+                    .map(|(&ui, _)| ui)
+                    .collect()
+            };
+            out.push(rate_rms(&part(&|ti| ti >= start && ti < end), rate));
+            out.push(rate_rms(&part(&|ti| ti >= end + 0.5), rate));
+        }
+        Ok(Some(out))
+    };
+    let Some(measured) = noise(feedback)? else {
+        return Ok(false);
+    };
+    let Some(clean) = noise(EstimatorKind::Truth)? else {
+        return Ok(true); // the reference itself is unstable: the oscillation test decides
+    };
+    Ok(measured
+        .iter()
+        .zip(&clean)
+        .all(|(n, c)| *n <= ratio * c + VALVE_NOISE_FLOOR))
 }
 
 /// The whole default path with both joints closed-loop (the two hydraulic modes couple them):
