@@ -27,15 +27,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
             "{file}: ok: robot `{robot}`, {bodies} bodies, {} movable joints ({}){}, {frames} frames",
             joints.len(),
             joints.join(", "),
-            if compliant.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    ", {} compliant joints ({})",
-                    compliant.len(),
-                    compliant.join(", ")
-                )
-            }
+            optional(", compliant joints ({})", &compliant),
         ),
         Checked::Scene {
             name,
@@ -47,19 +39,20 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         } => println!(
             "{file}: ok: scene `{name}`, {duration_s} s at {control_hz} Hz control / {physics_hz} Hz physics, actuators: {}{}",
             actuators.join(", "),
-            if modes_hz.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    "; linearised modes at the start {} Hz",
-                    modes_hz
-                        .iter()
-                        .map(|f| format!("{f:.2}"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            }
+            optional(
+                "; linearised modes at the start {} Hz",
+                &modes_hz.iter().map(|f| format!("{f:.2}")).collect::<Vec<_>>()
+            ),
         ),
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `template` with `{}` replaced by the items, comma-separated; empty for no items.
+fn optional(template: &str, items: &[String]) -> String {
+    if items.is_empty() {
+        String::new()
+    } else {
+        template.replace("{}", &items.join(", "))
+    }
 }
