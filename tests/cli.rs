@@ -641,6 +641,11 @@ fn bad_compliance_is_refused_with_one_line_naming_the_key() {
         &flex(&["rates.physics_hz=500"]),
         &["rates.physics_hz", "lift_boom_flex", "physics_hz ≥"],
     );
+    // 0.1 Hz clamped: K ≈ 500 N m/rad, far below gravity's ≈ 1e4 on the hinge.
+    assert_bad_input(
+        &flex(&["compliance.lift_boom_flex.frequency_hz=0.1"]),
+        &["lift_boom_flex", "does not settle"],
+    );
     assert_bad_input(
         &boomlab(&[
             "check",
@@ -653,6 +658,18 @@ fn bad_compliance_is_refused_with_one_line_naming_the_key() {
     let dir = std::env::temp_dir().join(format!("boomlab-cli-flex-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let text = std::fs::read_to_string(common::repo().join("urdf/hiab031_flex.urdf")).unwrap();
+    // Another prefix for the extension is read too.
+    let other = text
+        .replace("xmlns:boomlab=", "xmlns:bl=")
+        .replace("<boomlab:compliance", "<bl:compliance");
+    let p = dir.join("prefix_flex.urdf");
+    std::fs::write(&p, other).unwrap();
+    let o = boomlab(&["check", p.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.contains("compliant joints (lift_boom_flex, jib_flex)"),
+        "{out}"
+    );
     for (bad, want) in [
         (r#"stiffness="0""#, "stiffness must be positive"),
         (r#"stiffness="-3""#, "stiffness must be positive"),

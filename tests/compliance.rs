@@ -296,3 +296,37 @@ fn the_chips_beyond_a_hinge_see_the_bending() {
     assert!(swing > 0.05, "the pluck swings the hinge: {swing}");
     assert!(worst2 < 1e-9 && worst1 < 1e-9, "{worst1} {worst2}");
 }
+
+#[test]
+fn the_reported_hinge_acceleration_is_the_springs_and_the_one_the_step_integrates() {
+    // Rule: the spring is in the instant's forward dynamics (what chips and `J_qdd` read) with
+    // the sign and size the multibody applies. Plucked at rest, free: q̈_f = −K q (M⁻¹)_ff =
+    // −K q M_ss / (M_ss M_ff − M_sf²) (by hand, at the straight pose; the pluck's 1 mrad moves
+    // M_sf by 2e-6), and the first step from rest moves the rate by exactly h·q̈ (semi-implicit
+    // Euler, no velocity terms yet): both to 1e-5.
+    let d = tmpdir("accel");
+    std::fs::write(d.join("bender.urdf"), urdf(0.0)).unwrap();
+    let p = d.join("pluck.toml");
+    std::fs::write(
+        &p,
+        "seed = 1\nmachine = \"bender.urdf\"\nduration_s = 0.001\n[rates]\ncontrol_hz = 5000.0\n\
+         physics_hz = 5000.0\n[physics]\ngravity_m_s2 = 0.0\njoint_limits = \"off\"\n\
+         [hydraulics]\nenabled = false\n[sensors]\nenabled = false\n[output]\ntip_frame = \"tip\"\n\
+         [initial.positions]\nbend = 0.001\n",
+    )
+    .unwrap();
+    let (scene, model) = scene::load(&SceneSource::from_file(&p).unwrap(), &[]).unwrap();
+    let mut sim = Sim::new(&scene, model).unwrap();
+    let qdd0 = sim.coords().2[1];
+    let mss = I1 + M1 * A * A + I2 + M2 * (L + B).powi(2);
+    let msf = I2 + M2 * (B * B + L * B);
+    let mff = I2 + M2 * B * B;
+    let want = -K * 0.001 * mss / (mss * mff - msf * msf);
+    assert!((qdd0 / want - 1.0).abs() < 1e-5, "q̈_f {qdd0} vs {want}");
+    sim.tick(&[], &mut NullSink).unwrap();
+    let stepped = sim.coords().1[1] * 5000.0;
+    assert!(
+        (stepped / qdd0 - 1.0).abs() < 1e-5,
+        "step {stepped} vs {qdd0}"
+    );
+}

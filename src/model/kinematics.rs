@@ -88,14 +88,20 @@ impl MachineModel {
                 v_w: p.v_w + p.w_w.cross(&r),
                 a_w: p.a_w + p.dw_w.cross(&r) + p.w_w.cross(&p.w_w.cross(&r)),
             };
+            // Coordinates past the ends of qd and qdd (compliant joints, where they hold the
+            // machine joints only) are at rest, as in `body_poses`.
+            let (qdj, qddj) = (
+                qd.get(j).copied().unwrap_or(0.0),
+                qdd.get(j).copied().unwrap_or(0.0),
+            );
             match joint.kind {
                 JointKind::Revolute | JointKind::Continuous => {
-                    c.w_w += a * qd[j];
-                    c.dw_w += a * qdd[j] + p.w_w.cross(&(a * qd[j]));
+                    c.w_w += a * qdj;
+                    c.dw_w += a * qddj + p.w_w.cross(&(a * qdj));
                 }
                 JointKind::Prismatic => {
-                    c.v_w += a * qd[j];
-                    c.a_w += a * qdd[j] + 2.0 * p.w_w.cross(&(a * qd[j]));
+                    c.v_w += a * qdj;
+                    c.a_w += a * qddj + 2.0 * p.w_w.cross(&(a * qdj));
                 }
             }
             out[joint.child_body] = c;

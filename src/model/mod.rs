@@ -2,8 +2,9 @@
 //!
 //! Links joined by fixed joints are lumped into one rigid body (masses, centres of mass and
 //! inertias combined exactly, by the parallel-axis theorem), so the model is the reduced tree
-//! the multibody simulates: `bodies[0]` is the root (fixed to the world), and movable joint `j`
-//! carries body `j + 1`. Every URDF link stays addressable as a [`Frame`] on its body.
+//! the multibody simulates: `bodies[0]` is the root (fixed to the world), and each other body is
+//! carried by one movable joint (`Body::joint`, its coordinate index), parents before children.
+//! Every URDF link stays addressable as a [`Frame`] on its body.
 //!
 //! A joint with a `<boomlab:compliance>` element in the URDF is a *compliant* joint: a link's
 //! bending mode lumped into a spring-damper hinge inside the link. Compliant joints are

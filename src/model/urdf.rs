@@ -45,19 +45,34 @@ pub fn load_str(text: &str, file: &Path) -> Result<MachineModel> {
 /// it is read here.
 pub const COMPLIANCE_ELEMENT: &str = "boomlab:compliance";
 
-/// The `<boomlab:compliance>` of every joint that has one, by joint name.
+/// Whether an element's name is the compliance extension: `compliance` under any namespace
+/// prefix (`boomlab:` by convention), so that another prefix bound to the same URI is read too.
+fn is_compliance(tag: &str) -> bool {
+    tag.rsplit(':').next() == Some("compliance") && tag.contains(':')
+}
+
+/// The `<boomlab:compliance>` of every joint that has one (a `<joint>` directly under
+/// `<robot>`, not a transmission's), by joint name.
 fn compliance_elements(text: &str) -> std::result::Result<HashMap<String, Compliance>, UrdfIssue> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(text);
     let mut out = HashMap::new();
     let mut joint: Option<String> = None;
+    let mut depth = 0usize;
     let bad = |m: String| UrdfIssue::msg(format!("not a valid URDF: {m}"));
     loop {
         let event = reader
             .read_event()
             .map_err(|e| bad(format!("{e} at byte {}", reader.error_position())))?;
+        if let Event::End(_) = event {
+            depth = depth.saturating_sub(1);
+        }
         match event {
             Event::Start(ref e) | Event::Empty(ref e) => {
+                let level = depth;
+                if matches!(event, Event::Start(_)) {
+                    depth += 1;
+                }
                 let name = e.name();
                 let tag = std::str::from_utf8(name.as_ref()).unwrap_or("");
                 let attr = |key: &str| -> std::result::Result<Option<String>, UrdfIssue> {
@@ -72,11 +87,11 @@ fn compliance_elements(text: &str) -> std::result::Result<HashMap<String, Compli
                     }
                     Ok(None)
                 };
-                if tag == "joint" {
+                if tag == "joint" && level == 1 {
                     if matches!(event, Event::Start(_)) {
                         joint = attr("name")?;
                     }
-                } else if tag == COMPLIANCE_ELEMENT {
+                } else if is_compliance(tag) {
                     let Some(j) = joint.clone() else {
                         return Err(UrdfIssue::msg(format!(
                             "<{COMPLIANCE_ELEMENT}> must sit inside a <joint>"
@@ -117,7 +132,7 @@ fn compliance_elements(text: &str) -> std::result::Result<HashMap<String, Compli
                     }
                 }
             }
-            Event::End(ref e) if e.name().as_ref() == b"joint" => joint = None,
+            Event::End(ref e) if e.name().as_ref() == b"joint" && depth == 1 => joint = None,
             Event::Eof => break,
             _ => {}
         }

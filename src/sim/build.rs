@@ -246,13 +246,14 @@ impl Sim {
 
     /// The static equilibrium of the initial pose: the holding pressures, and each compliant
     /// joint deflected until its spring carries what gravity and the cylinders put on it,
-    /// K q_f = τ_g,f + Σ_c F_c ∂L_c/∂q_f (a fixed point, iterated to rounding: the gravity
-    /// stiffness is far below any plausible K).
+    /// K q_f = τ_g,f + Σ_c F_c ∂L_c/∂q_f (a fixed point, iterated to 1e-13 rad: it converges
+    /// while gravity's stiffness on the hinge is below K, geometrically at their ratio; a hinge
+    /// that does not settle in 1000 rounds is refused).
     fn settle(&mut self) -> std::result::Result<(), Invalid> {
         let hydraulics = self.scene.hydraulics.enabled;
         let nj = self.model.joints.len();
         let n = self.q.len();
-        for _ in 0..100 {
+        for _ in 0..1000 {
             if hydraulics {
                 self.set_equilibrium_pressures()?;
             }
@@ -286,14 +287,27 @@ impl Sim {
             }
             self.physics.set_joint_positions(&self.q);
             self.update_cylinder_kinematics();
-            if change < 1e-14 {
-                break;
+            if change < 1e-13 {
+                if hydraulics {
+                    self.set_equilibrium_pressures()?;
+                }
+                return Ok(());
             }
         }
-        if hydraulics {
-            self.set_equilibrium_pressures()?;
-        }
-        Ok(())
+        // Gravity's stiffness on a hinge beyond its spring: the fixed point runs away.
+        let worst = (nj..n)
+            .filter(|&k| {
+                !self
+                    .scene
+                    .initial
+                    .positions
+                    .contains_key(&self.model.coord(k).name)
+            })
+            .max_by(|&a, &b| self.q[a].abs().total_cmp(&self.q[b].abs()))
+            .map_or(String::new(), |k| self.model.coord(k).name.clone());
+        Err(Invalid::msg(format!(
+            "compliant joint `{worst}` does not settle under the static load at the initial pose (its spring is too soft against gravity and the cylinders; raise its stiffness or compliance.{worst}.frequency_hz)"
+        )))
     }
 
     /// Solves the chamber pressures that hold the initial pose: cylinder forces F with

@@ -166,8 +166,9 @@ impl Sim {
         (&self.q, &self.qd, &self.qdd)
     }
 
-    /// Each compliant joint's name, stiffness, damping, and clamped mode (frequency in Hz and
-    /// damping ratio, every other coordinate held at the scene's initial pose).
+    /// Each compliant joint's name, stiffness, damper, and clamped mode (frequency in Hz and
+    /// damping ratio, every other coordinate held at the scene's initial pose; the ratio counts
+    /// the joint's URDF damping with the damper).
     pub fn compliance_modes(&self) -> Vec<(String, f64, f64, f64, f64)> {
         if self.model.flex.is_empty() {
             return Vec::new();
@@ -188,7 +189,7 @@ impl Sim {
                     c.stiffness,
                     c.damping,
                     (c.stiffness / inertia).sqrt() / std::f64::consts::TAU,
-                    c.damping / (2.0 * (c.stiffness * inertia).sqrt()),
+                    (c.damping + j.damping) / (2.0 * (c.stiffness * inertia).sqrt()),
                 )
             })
             .collect()
