@@ -330,3 +330,41 @@ fn the_reported_hinge_acceleration_is_the_springs_and_the_one_the_step_integrate
         "step {stepped} vs {qdd0}"
     );
 }
+
+#[test]
+fn a_cylinder_across_a_hinge_shares_its_static_load() {
+    // Rule: the settle balances K q = τ_g + Σ F ∂L/∂q on a hinge a cylinder spans. The tilt
+    // cylinder's base moved from the lift boom's outer part onto its inner part (same place,
+    // 1.272 m along link 1): the cylinder then spans the hinge at 1.13 m and carries part of
+    // its load. Built, the machine holds still (rates below 1e-5 rad/s for 0.4 s with the
+    // valves shut, against the ≈ 0.1 rad/s a wrong share would swing it at), and the sag
+    // differs from the original machine's, where no cylinder spans a hinge.
+    let d = tmpdir("spanned");
+    let text = std::fs::read_to_string(common::repo().join("urdf/hiab031_flex.urdf")).unwrap();
+    let spanned = text.replace(
+        "<origin xyz=\"0 0.142 -0.038\" rpy=\"0 0 0\"/>\n    <parent link=\"link1_outer\"/>",
+        "<origin xyz=\"0 1.272 -0.038\" rpy=\"0 0 0\"/>\n    <parent link=\"link1\"/>",
+    );
+    assert_ne!(spanned, text, "the tilt cylinder's base mount was moved");
+    std::fs::write(d.join("spanned.urdf"), spanned).unwrap();
+    let scene_text =
+        std::fs::read_to_string(common::scene_path("hiab_path_sfc_mems_flex.toml")).unwrap();
+    let p = d.join("spanned.toml");
+    std::fs::write(
+        &p,
+        scene_text.replace("\"../urdf/hiab031_flex.urdf\"", "\"spanned.urdf\""),
+    )
+    .unwrap();
+    let (scene, model) = scene::load(&SceneSource::from_file(&p).unwrap(), &[]).unwrap();
+    let (orig_scene, orig_model) = common::load("hiab_path_sfc_mems_flex.toml", &[]);
+    let orig = Sim::new(&orig_scene, orig_model).unwrap();
+    let mut sim = Sim::new(&scene, model).unwrap();
+    let (sag, sag0) = (sim.coords().0[2], orig.coords().0[2]);
+    eprintln!("lift boom hinge sag: spanned {sag:.6e}, original {sag0:.6e} rad");
+    assert!((sag - sag0).abs() > 1e-3 * sag0.abs(), "{sag} vs {sag0}");
+    for _ in 0..200 {
+        sim.tick(&[0.0, 0.0], &mut NullSink).unwrap();
+        let (_, qd, _) = sim.coords();
+        assert!(qd.iter().all(|v| v.abs() < 1e-5), "rates {qd:?}");
+    }
+}
