@@ -107,6 +107,30 @@ impl Invalid {
             msg: msg.into(),
         }
     }
+
+    /// `Err` naming `field` unless v is a positive finite number.
+    pub fn positive_finite(v: f64, field: impl Into<String>) -> Result<(), Invalid> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(Invalid::at(
+                field,
+                format!("must be a positive finite number, got {v}"),
+            ))
+        }
+    }
+
+    /// `Err` naming `field` unless v is finite and not negative.
+    pub fn non_negative(v: f64, field: impl Into<String>) -> Result<(), Invalid> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(Invalid::at(
+                field,
+                format!("must be finite and not negative, got {v}"),
+            ))
+        }
+    }
 }
 
 impl From<String> for Invalid {

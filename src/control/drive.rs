@@ -299,22 +299,8 @@ impl DriveScene {
                 ));
             }
         }
-        if !finite_pos(self.reference_resolution_m) {
-            return Err(Invalid::at(
-                "drive.reference_resolution_m",
-                format!(
-                    "must be a positive finite number, got {}",
-                    self.reference_resolution_m
-                ),
-            ));
-        }
-        if !(self.start_s.is_finite() && self.start_s >= 0.0) {
-            return Err(Invalid::at(
-                "drive.start_s",
-                format!("must be finite and not negative, got {}", self.start_s),
-            ));
-        }
-        Ok(())
+        Invalid::positive_finite(self.reference_resolution_m, "drive.reference_resolution_m")?;
+        Invalid::non_negative(self.start_s, "drive.start_s")
     }
 }
 

@@ -134,11 +134,8 @@ impl ControlScene {
                     if v.abs() != 1.0 {
                         return Err(Invalid::at(&f, format!("must be +1 or -1, got {v}")));
                     }
-                } else if !(v.is_finite() && *v >= 0.0) {
-                    return Err(Invalid::at(
-                        &f,
-                        format!("must be finite and not negative, got {v}"),
-                    ));
+                } else {
+                    Invalid::non_negative(*v, &f)?;
                 }
             }
         }

@@ -90,12 +90,7 @@ impl WireScene {
             (s.natural_hz, "natural_hz"),
             (s.damping, "damping"),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Invalid::at(
-                    format!("wire.sensor.{f}"),
-                    format!("must be a positive finite number, got {v}"),
-                ));
-            }
+            Invalid::positive_finite(v, format!("wire.sensor.{f}"))?;
         }
         if s.adc_bits < 1 {
             return Err(Invalid::at("wire.sensor.adc_bits", "must be at least 1"));

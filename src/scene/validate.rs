@@ -360,12 +360,7 @@ impl Scene {
             (e.complementary_tau_s, "complementary_tau_s"),
             (e.bias_calibration_s, "bias_calibration_s"),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Invalid::at(
-                    format!("estimation.{f}"),
-                    format!("must be finite and not negative, got {v}"),
-                ));
-            }
+            Invalid::non_negative(v, format!("estimation.{f}"))?;
         }
         let has_chips = !self.sensors.chips(model).is_empty();
         if !e
@@ -506,12 +501,7 @@ impl Scene {
                 positive(f, &format!("compliance.{name}.frequency_hz"))?;
             }
             if let Some(z) = c.damping_ratio {
-                if !(z.is_finite() && z >= 0.0) {
-                    return Err(Invalid::at(
-                        format!("compliance.{name}.damping_ratio"),
-                        format!("must be finite and not negative, got {z}"),
-                    ));
-                }
+                Invalid::non_negative(z, format!("compliance.{name}.damping_ratio"))?;
             }
         }
         Ok(())

@@ -215,12 +215,7 @@ impl SensorsScene {
             ];
             for (v, f) in positive {
                 if let Some(v) = v {
-                    if !(v.is_finite() && v > 0.0) {
-                        return Err(Invalid::at(
-                            format!("sensors.{what}.{f}"),
-                            format!("must be a positive finite number, got {v}"),
-                        ));
-                    }
+                    Invalid::positive_finite(v, format!("sensors.{what}.{f}"))?;
                 }
             }
             let non_negative = [
@@ -233,12 +228,7 @@ impl SensorsScene {
             ];
             for (v, f) in non_negative {
                 if let Some(v) = v {
-                    if !(v.is_finite() && v >= 0.0) {
-                        return Err(Invalid::at(
-                            format!("sensors.{what}.{f}"),
-                            format!("must be finite and not negative, got {v}"),
-                        ));
-                    }
+                    Invalid::non_negative(v, format!("sensors.{what}.{f}"))?;
                 }
             }
         }
@@ -269,12 +259,7 @@ impl SensorsScene {
                 (b.frame_bits, "frame_bits"),
                 (b.frames_per_sample, "frames_per_sample"),
             ] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(Invalid::at(
-                        format!("sensors.bus.{f}"),
-                        format!("must be a positive finite number, got {v}"),
-                    ));
-                }
+                Invalid::positive_finite(v, format!("sensors.bus.{f}"))?;
             }
         }
         let e = &self.encoder;
@@ -299,12 +284,7 @@ impl SensorsScene {
             (e.coupling_frequency_hz, "coupling_frequency_hz"),
             (e.coupling_damping_ratio, "coupling_damping_ratio"),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Invalid::at(
-                    format!("sensors.encoder.{f}"),
-                    format!("must be finite and not negative, got {v}"),
-                ));
-            }
+            Invalid::non_negative(v, format!("sensors.encoder.{f}"))?;
         }
         let mut names = std::collections::HashSet::new();
         for (i, c) in self.chips(model).iter().enumerate() {
