@@ -201,26 +201,57 @@ impl MachineModel {
         self.flex.iter().position(|j| j.name == name)
     }
 
-    /// The body of the rigid link body b belongs to: b itself, or, for a body carried by a
-    /// compliant joint, the link the hinge sits in (followed inwards to a machine joint's body
-    /// or the root).
-    pub fn link_of(&self, mut b: usize) -> usize {
-        while let Some(k) = self.bodies[b].joint.filter(|&k| k >= self.joints.len()) {
-            b = self.coord(k).parent_body;
-        }
-        b
+    /// Every coordinate's joint name: the machine joints', then the compliant joints'.
+    pub fn coord_names(&self) -> Vec<String> {
+        (0..self.n_coords())
+            .map(|k| self.coord(k).name.clone())
+            .collect()
     }
 
-    /// Pose of body b's frame in the frame of its rigid link ([`MachineModel::link_of`]) with
-    /// the compliant joints undeflected: where a part of a flexible link sits on the rigid one.
-    pub fn x_link_body(&self, mut b: usize) -> Isometry3<f64> {
+    /// Body b's rigid link and b's pose in it, following compliant joints inwards (undeflected)
+    /// to a machine joint's body or the root.
+    fn rigid_link(&self, mut b: usize) -> (usize, Isometry3<f64>) {
         let mut x = Isometry3::identity();
         while let Some(k) = self.bodies[b].joint.filter(|&k| k >= self.joints.len()) {
             let joint = self.coord(k);
             x = joint.x_pj * x;
             b = joint.parent_body;
         }
-        x
+        (b, x)
+    }
+
+    /// The body of the rigid link body b belongs to: b itself, or, for a body carried by a
+    /// compliant joint, the link the hinge sits in (followed inwards to a machine joint's body
+    /// or the root).
+    pub fn link_of(&self, b: usize) -> usize {
+        self.rigid_link(b).0
+    }
+
+    /// Pose of body b's frame in the frame of its rigid link ([`MachineModel::link_of`]) with
+    /// the compliant joints undeflected: where a part of a flexible link sits on the rigid one.
+    pub fn x_link_body(&self, b: usize) -> Isometry3<f64> {
+        self.rigid_link(b).1
+    }
+
+    /// Each compliant joint's inertia with every other coordinate held at q (the mass matrix's
+    /// diagonal there, hinges undeflected where q is the machine joints' only): what its
+    /// clamped mode swings, √(K/J).
+    pub fn clamped_inertias(&self, q: &[f64]) -> Vec<f64> {
+        if self.flex.is_empty() {
+            return Vec::new();
+        }
+        let m = self.mass_matrix(q);
+        (self.joints.len()..self.n_coords())
+            .map(|k| m[(k, k)])
+            .collect()
+    }
+
+    /// The compliant joints' spring energy at coordinates q (J); coordinates past the end of q
+    /// are undeflected.
+    pub fn spring_energy(&self, q: &[f64]) -> f64 {
+        (self.joints.len()..self.n_coords().min(q.len()))
+            .map(|k| 0.5 * self.coord_stiffness(k) * q[k] * q[k])
+            .sum()
     }
 
     /// Where a point given on body b at `x_bp` (its pose in b's frame) is mounted: on b, or,
@@ -380,9 +411,6 @@ impl MachineModel {
             energy += 0.5 * body.mass_kg * v.norm_squared() + 0.5 * w.dot(&(i_w * w));
             energy -= body.mass_kg * g_w.dot(&c_w);
         }
-        for k in self.joints.len()..self.n_coords().min(q.len()) {
-            energy += 0.5 * self.coord_stiffness(k) * q[k] * q[k];
-        }
-        energy
+        energy + self.spring_energy(q)
     }
 }

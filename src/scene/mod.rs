@@ -100,13 +100,12 @@ impl Scene {
         if self.compliance.is_empty() {
             return;
         }
-        let m = model.mass_matrix(q0);
-        let n = model.joints.len();
+        let inertias = model.clamped_inertias(q0);
         for (name, c) in &self.compliance {
             let Some(i) = model.flex_index(name) else {
                 continue; // refused by validation
             };
-            let j = m[(n + i, n + i)];
+            let j = inertias[i];
             let spring = model.flex[i]
                 .compliance
                 .as_mut()

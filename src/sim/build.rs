@@ -251,26 +251,27 @@ impl Sim {
     /// that does not settle in 1000 rounds is refused).
     fn settle(&mut self) -> std::result::Result<(), Invalid> {
         let hydraulics = self.scene.hydraulics.enabled;
-        let nj = self.model.joints.len();
         let n = self.q.len();
-        for _ in 0..1000 {
-            if hydraulics {
-                self.set_equilibrium_pressures()?;
-            }
-            if n == nj {
-                return Ok(());
-            }
-            let tau_g = self.model.gravity_torques(&self.q, &self.gravity_w);
-            let mut change = 0.0f64;
-            for k in nj..n {
-                if self
+        // The hinges that settle: all but those the scene plucks.
+        let free: Vec<usize> = (self.model.joints.len()..n)
+            .filter(|&k| {
+                !self
                     .scene
                     .initial
                     .positions
                     .contains_key(&self.model.coord(k).name)
-                {
-                    continue; // plucked
-                }
+            })
+            .collect();
+        for _ in 0..1000 {
+            if hydraulics {
+                self.set_equilibrium_pressures()?;
+            }
+            if free.is_empty() {
+                return Ok(());
+            }
+            let tau_g = self.model.gravity_torques(&self.q, &self.gravity_w);
+            let mut change = 0.0f64;
+            for &k in &free {
                 let cylinders: f64 = if hydraulics {
                     self.actuators
                         .iter()
@@ -280,8 +281,7 @@ impl Sim {
                 } else {
                     0.0
                 };
-                let stiffness = self.model.coord_stiffness(k);
-                let next = (tau_g[k] + cylinders) / stiffness;
+                let next = (tau_g[k] + cylinders) / self.model.coord_stiffness(k);
                 change = change.max((next - self.q[k]).abs());
                 self.q[k] = next;
             }
@@ -295,14 +295,9 @@ impl Sim {
             }
         }
         // Gravity's stiffness on a hinge beyond its spring: the fixed point runs away.
-        let worst = (nj..n)
-            .filter(|&k| {
-                !self
-                    .scene
-                    .initial
-                    .positions
-                    .contains_key(&self.model.coord(k).name)
-            })
+        let worst = free
+            .iter()
+            .copied()
             .max_by(|&a, &b| self.q[a].abs().total_cmp(&self.q[b].abs()))
             .map_or(String::new(), |k| self.model.coord(k).name.clone());
         Err(Invalid::msg(format!(

@@ -170,20 +170,15 @@ impl Sim {
     /// damping ratio, every other coordinate held at the scene's initial pose; the ratio counts
     /// the joint's URDF damping with the damper).
     pub fn compliance_modes(&self) -> Vec<(String, f64, f64, f64, f64)> {
-        if self.model.flex.is_empty() {
-            return Vec::new();
-        }
-        let m = self
+        let inertias = self
             .model
-            .mass_matrix(&self.scene.initial_positions(&self.model));
-        let nj = self.model.joints.len();
+            .clamped_inertias(&self.scene.initial_positions(&self.model));
         self.model
             .flex
             .iter()
-            .enumerate()
-            .map(|(i, j)| {
+            .zip(inertias)
+            .map(|(j, inertia)| {
                 let c = j.compliance.expect("a compliant joint");
-                let inertia = m[(nj + i, nj + i)];
                 (
                     j.name.clone(),
                     c.stiffness,
@@ -358,10 +353,7 @@ impl Sim {
     /// Total mechanical energy of the multibody (J), from the physics bodies' state and the
     /// compliant joints' springs.
     pub fn mechanical_energy(&self) -> f64 {
-        let springs: f64 = (self.model.joints.len()..self.q.len())
-            .map(|k| 0.5 * self.model.coord_stiffness(k) * self.q[k] * self.q[k])
-            .sum();
-        self.physics.mechanical_energy(&self.model) + springs
+        self.physics.mechanical_energy(&self.model) + self.model.spring_energy(&self.q)
     }
 
     /// One control tick: hold `u` (one per actuator) where the controller slot does not

@@ -28,9 +28,7 @@ impl Sim {
     /// The row's channels, in the order [`Sim::fill_row`] writes them.
     pub(super) fn make_columns(&self) -> Columns {
         // Every coordinate's name: the machine joints', then the compliant joints'.
-        let joints: Vec<String> = (0..self.model.n_coords())
-            .map(|k| self.model.coord(k).name.clone())
-            .collect();
+        let joints = self.model.coord_names();
         let n = self.model.joints.len();
         let mut c = vec![Channel::Time];
         for j in 0..n {

@@ -348,10 +348,7 @@ impl Streamer {
 
     fn begin(&mut self, columns: Columns) -> Result<()> {
         // Every coordinate's name: the compliant joints' deflections are plotted too.
-        let model = &self.scenery.model;
-        let joints: Vec<String> = (0..model.n_coords())
-            .map(|k| model.coord(k).name.clone())
-            .collect();
+        let joints = self.scenery.model.coord_names();
         let series: Vec<_> = columns
             .channels
             .iter()

@@ -144,6 +144,7 @@ pub fn identify(
     let after_halt = 1.2;
     let mut out = BTreeMap::new();
     for joint in &joints {
+        let jn = model.joint_index(joint).expect("an actuated joint");
         let mut k = [0.0; 2];
         let mut halts = [(0.0, 0.0); 2];
         for (i, dir) in [1.0, -1.0].into_iter().enumerate() {
@@ -157,7 +158,6 @@ pub fn identify(
                 opts.open_s,
                 t_on + opts.open_s + after_halt,
             )?;
-            let jn = model.joint_index(joint).expect("an actuated joint");
             let t = rec.series(Channel::Time);
             let qd = rec.series(Channel::Joint(jn, Quantity::Qd));
             k[i] = velocity_gain(&rec, jn, u, t_on, opts.open_s);
@@ -175,7 +175,6 @@ pub fn identify(
                     )
                 })?;
         }
-        let jn = model.joint_index(joint).expect("an actuated joint");
         let mut k_small = 0.0;
         for dir in [1.0, -1.0] {
             let u = dir * opts.small_input;
