@@ -145,19 +145,14 @@ pub fn identify(
     let mut out = BTreeMap::new();
     for joint in &joints {
         let jn = model.joint_index(joint).expect("an actuated joint");
+        // The valve open at u from t_on for the opening time, recorded until `end_s`.
+        let open =
+            |u: f64, end_s: f64| experiment(&scene, &model, joint, u, t_on, opts.open_s, end_s);
         let mut k = [0.0; 2];
         let mut halts = [(0.0, 0.0); 2];
         for (i, dir) in [1.0, -1.0].into_iter().enumerate() {
             let u = dir * opts.input;
-            let rec = experiment(
-                &scene,
-                &model,
-                joint,
-                u,
-                t_on,
-                opts.open_s,
-                t_on + opts.open_s + after_halt,
-            )?;
+            let rec = open(u, t_on + opts.open_s + after_halt)?;
             let t = rec.series(Channel::Time);
             let qd = rec.series(Channel::Joint(jn, Quantity::Qd));
             k[i] = velocity_gain(&rec, jn, u, t_on, opts.open_s);
@@ -178,15 +173,7 @@ pub fn identify(
         let mut k_small = 0.0;
         for dir in [1.0, -1.0] {
             let u = dir * opts.small_input;
-            let rec = experiment(
-                &scene,
-                &model,
-                joint,
-                u,
-                t_on,
-                opts.open_s,
-                t_on + opts.open_s,
-            )?;
+            let rec = open(u, t_on + opts.open_s)?;
             k_small += 0.5 * velocity_gain(&rec, jn, u, t_on, opts.open_s);
         }
         out.insert(
