@@ -367,28 +367,23 @@ fn convert(
     robot: &urdf_rs::Robot,
     compliance: &HashMap<String, Compliance>,
 ) -> std::result::Result<MachineModel, UrdfIssue> {
-    for name in compliance.keys() {
-        match robot.joints.iter().find(|j| &j.name == name) {
-            None => {
-                return Err(UrdfIssue::msg(format!(
-                    "<{COMPLIANCE_ELEMENT}> in joint `{name}`, which is not in the robot"
-                )))
-            }
-            Some(j)
-                if !matches!(
-                    j.joint_type,
-                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
-                ) =>
-            {
-                return Err(UrdfIssue::at(
-                    format!("joint `{name}`"),
-                    format!(
-                        "<{COMPLIANCE_ELEMENT}> needs a revolute or prismatic joint, not {:?}",
-                        j.joint_type
-                    ),
-                ))
-            }
-            _ => {}
+    // (Every name the scan found is a robot-level joint that urdf-rs parsed too.)
+    for j in robot
+        .joints
+        .iter()
+        .filter(|j| compliance.contains_key(&j.name))
+    {
+        if !matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+        ) {
+            return Err(UrdfIssue::at(
+                format!("joint `{}`", j.name),
+                format!(
+                    "<{COMPLIANCE_ELEMENT}> needs a revolute or prismatic joint, not {:?}",
+                    j.joint_type
+                ),
+            ));
         }
     }
     let LinkTree {
