@@ -54,6 +54,10 @@ pub enum Error {
     #[error("rerun: {0}")]
     Recording(String),
 
+    /// A sweep file, results folder or shard that cannot be used (`file`: the file or folder).
+    #[error("{file}: {msg}")]
+    Sweep { file: PathBuf, msg: String },
+
     /// Output files that could not be written (each message names its file).
     #[error("{}", .0.join("; "))]
     Outputs(Vec<String>),

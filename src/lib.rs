@@ -12,7 +12,8 @@
 //! 8. [`scene`]: the scene schema and its checks; 9. [`telemetry`]: sinks and summaries;
 //! 10. [`sim`]: the fixed-rate loop; 11. [`viz`]: Rerun recordings;
 //! 12. [`experiments`]: the papers' procedures (`run`, `identify`, `freqresp`, `tune`,
-//!     `compare`, `calibrate`, `sysid`, `tune_zn`, `allan`, `bench`) over a shared toolkit.
+//!     `compare`, `calibrate`, `sysid`, `tune_zn`, `allan`, `bench`) over a shared toolkit;
+//! 13. [`study`]: sweeps of an experiment over parameters and seeds, resumable and in shards.
 //!
 //! The command line (`src/main.rs`, `src/cli/`) sits on top.
 
@@ -40,5 +41,7 @@ pub mod sim;
 pub mod viz;
 
 pub mod experiments;
+
+pub mod study;
 
 pub use error::{Error, Result};

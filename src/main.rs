@@ -58,7 +58,11 @@ enum Command {
     /// The paper's experiment: the default path with P and SFC, encoder and MEMS feedback.
     #[command(allow_negative_numbers = true)]
     Compare(cli::compare::Args),
-    /// Validate a scene or a URDF without running it.
+    /// Run an experiment over parameter points and seeds on every core (resumable; shards for
+    /// a cluster); `sweep merge` combines shards, `sweep plot` draws points.csv.
+    #[command(allow_negative_numbers = true)]
+    Sweep(cli::sweep::Args),
+    /// Validate a scene, a sweep file or a URDF without running it.
     #[command(allow_negative_numbers = true)]
     Check(cli::check::Args),
 }
@@ -79,6 +83,7 @@ fn main() -> ExitCode {
         Command::Sysid(a) => cli::sysid::run(a),
         Command::TuneZn(a) => cli::tune_zn::run(a),
         Command::Compare(a) => cli::compare::run(a),
+        Command::Sweep(a) => cli::sweep::run(a),
         Command::Check(a) => cli::check::run(a),
     };
     match result {

@@ -21,6 +21,7 @@ const LAYERS: &[&[&str]] = &[
     &["sim"],
     &["viz"],
     &["experiments"],
+    &["study"],
     &["lib"],
 ];
 

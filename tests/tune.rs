@@ -93,6 +93,7 @@ fn noise_driven_valve_motion_limits_the_encoder_not_the_mems_feedback() {
     let kp = tuned_gains().unwrap()["encoder"]["lift"].p_kp;
     let noise = TuneOptions {
         valve_noise_ratio: Some(1.5),
+        ..Default::default()
     };
     for (fb, fails) in [(EstimatorKind::Encoder, true), (EstimatorKind::Mems, false)] {
         let mut plain = StepRigs::new(&scene, &model, "lift", fb).unwrap();

@@ -8,7 +8,7 @@ use boomlab::Error;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A scene (.toml) or a URDF (.urdf).
+    /// A scene (.toml), a sweep file (.toml with a [sweep] table) or a URDF (.urdf).
     pub file: PathBuf,
     #[command(flatten)]
     pub overrides: super::SetArgs,
@@ -16,6 +16,32 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
     let file = a.file.display();
+    if boomlab::study::sweep::is_sweep_file(&a.file) {
+        if !a.overrides.sets.is_empty() {
+            return Err(Error::Flag {
+                flag: "--set".into(),
+                msg: "a sweep file's overrides go in its sweep.set".into(),
+            });
+        }
+        let s = boomlab::study::sweep::Sweep::load(&a.file, false)?;
+        let reduced = match s.file.reduced {
+            Some(_) => {
+                let r = boomlab::study::sweep::Sweep::load(&a.file, true)?;
+                format!("; reduced: {} cases", r.n_cases())
+            }
+            None => String::new(),
+        };
+        println!(
+            "{file}: ok: sweep `{}`, {} on {}, {} points x {} seeds = {} cases{reduced}",
+            s.file.sweep.name,
+            s.file.sweep.experiment.name(),
+            s.base_name,
+            s.design.n_points(),
+            s.file.sweep.seeds_per_point,
+            s.n_cases()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     match check(&a.file, &a.overrides.sets)? {
         Checked::Urdf {
             robot,

@@ -29,6 +29,10 @@ pub struct Args {
     /// times that of the same loop fed the true motion.
     #[arg(long)]
     pub valve_noise_ratio: Option<f64>,
+    /// Only the P stage (each joint's P limit and P gain, checked on the path); the SFC
+    /// columns are left at 0. Seconds instead of tens of seconds.
+    #[arg(long, conflicts_with_all = ["write", "paper_procedure"])]
+    pub p_only: bool,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
@@ -58,6 +62,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         &a.common.sets,
         &TuneOptions {
             valve_noise_ratio: a.valve_noise_ratio,
+            p_only: a.p_only,
         },
     )?;
     if a.common.json {

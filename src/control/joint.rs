@@ -38,6 +38,8 @@ pub struct ControlScene {
     pub valve_sign: BTreeMap<String, f64>,
     /// Computation delay in control samples (0 or 1).
     pub delay_samples: usize,
+    /// Multiplies every joint's Kp, after the preset and `kp` (≥ 0; default 1).
+    pub kp_scale: f64,
 }
 
 impl Default for ControlScene {
@@ -52,6 +54,7 @@ impl Default for ControlScene {
             kd: BTreeMap::new(),
             valve_sign: BTreeMap::new(),
             delay_samples: 0,
+            kp_scale: 1.0,
         }
     }
 }
@@ -69,7 +72,7 @@ impl ControlScene {
                 let preset = match self.gains {
                     GainPreset::Custom => Gains::default(),
                     GainPreset::Paper => paper_gains(self.kind == ControllerKind::Sfc, j, mems),
-                    GainPreset::Tuned | GainPreset::Edge => {
+                    GainPreset::Tuned | GainPreset::Edge | GainPreset::PLimit => {
                         let edge = self.gains == GainPreset::Edge;
                         let t = tuned_gains()
                             .ok()
@@ -79,6 +82,10 @@ impl ControlScene {
                             })
                             .unwrap_or_default();
                         match (self.kind, edge) {
+                            _ if self.gains == GainPreset::PLimit => Gains {
+                                kp: t.p_kp_limit,
+                                ..Default::default()
+                            },
                             (ControllerKind::Sfc, false) => Gains {
                                 kp: t.sfc_kp,
                                 ka: t.sfc_ka,
@@ -103,7 +110,7 @@ impl ControlScene {
                 let pick =
                     |m: &BTreeMap<String, f64>, v: f64| m.get(&joint.name).copied().unwrap_or(v);
                 Gains {
-                    kp: pick(&self.kp, preset.kp),
+                    kp: self.kp_scale * pick(&self.kp, preset.kp),
                     kv: pick(&self.kv, preset.kv),
                     ka: pick(&self.ka, preset.ka),
                     ki: pick(&self.ki, preset.ki),
@@ -139,7 +146,11 @@ impl ControlScene {
                 }
             }
         }
-        if matches!(self.gains, GainPreset::Tuned | GainPreset::Edge) {
+        Invalid::non_negative(self.kp_scale, "control.kp_scale")?;
+        if matches!(
+            self.gains,
+            GainPreset::Tuned | GainPreset::Edge | GainPreset::PLimit
+        ) {
             let t = tuned_gains().map_err(|e| Invalid::at("control.gains", e.to_string()))?;
             for j in &model.joints {
                 if !t.values().all(|m| m.contains_key(&j.name)) {

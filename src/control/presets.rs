@@ -54,6 +54,10 @@ pub enum GainPreset {
     /// The stability edge `boomlab tune` found, no margins: P at its Kp limit, SFC at the Ka
     /// ceiling and the Kp limit it allows.
     Edge,
+    /// Kp at the P stability limit `boomlab tune` found for the feedback source, Kv and Ka 0,
+    /// whatever the controller (the base of the state-feedback envelope: `control.kp_scale`
+    /// multiplies it, `control.ka` adds acceleration feedback).
+    PLimit,
 }
 
 impl GainPreset {
@@ -64,6 +68,7 @@ impl GainPreset {
             GainPreset::Paper => "paper",
             GainPreset::Tuned => "tuned",
             GainPreset::Edge => "edge",
+            GainPreset::PLimit => "p_limit",
         }
     }
 }

@@ -65,7 +65,14 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     if record.save.is_none() && !opts.no_record {
         record.save = Some(viz::default_rrd_path(&out_dir));
     }
-    let (stream, mut sink_errors) = viz::open_stream(&scene.name, &record);
+    Ok(run_loaded(&mut sim, out_dir, &record))
+}
+
+/// Runs a built simulation with the Rerun sinks of `record` (none: no recording) and writes
+/// its outputs into `out_dir` (which exists).
+pub fn run_loaded(sim: &mut Sim, out_dir: PathBuf, record: &RecordOptions) -> RunOutcome {
+    let scene = sim.scene().clone();
+    let (stream, mut sink_errors) = viz::open_stream(&scene.name, record);
     let rrd = stream
         .as_ref()
         .and(record.save.clone())
@@ -74,7 +81,7 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     let live = record.spawn || record.connect.is_some();
     let (result, recording, mut rerun) = match stream {
         Some(stream) => {
-            let scenery = Scenery::of(&sim);
+            let scenery = Scenery::of(sim);
             let mut sink = RerunSink::new(stream, scenery, scene.rates.control_hz, live);
             let result = sim.run(&mut sink);
             if let Err(e) = &result {
@@ -89,7 +96,7 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         }
     };
     let wall = start.elapsed().as_secs_f64();
-    let summary = summarize(&sim, &recording, &result, wall);
+    let summary = summarize(sim, &recording, &result, wall);
     let write_errors = write_outputs_all(&out_dir, &recording, &summary);
     // The recording thread has been encoding while the CSV files were written. Finalise it,
     // after an error too, so that it is valid up to there.
@@ -98,7 +105,7 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
             sink_errors.push(e.to_string());
         }
     }
-    Ok(RunOutcome {
+    RunOutcome {
         out_dir,
         summary,
         recording,
@@ -106,5 +113,5 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
         rrd,
         sink_errors,
         write_errors,
-    })
+    }
 }

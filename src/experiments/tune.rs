@@ -271,6 +271,9 @@ impl StepRigs {
 pub struct TuneOptions {
     /// The noise-driven valve-motion criterion ([`PoseRig`]) with this ratio; `None`: off.
     pub valve_noise_ratio: Option<f64>,
+    /// Only the P stage: each joint's P stability limit and the P gains (checked on the path);
+    /// the SFC fields are left at 0.
+    pub p_only: bool,
 }
 
 /// The Ka step of the noise criterion's scan.
@@ -385,6 +388,10 @@ pub fn tune_with(source: &SceneSource, sets: &[String], opts: &TuneOptions) -> R
             );
         }
         path_check(&sc, &model, fb, ControllerKind::P, &mut per)?;
+        if opts.p_only {
+            out.insert(fb.name().to_string(), per);
+            continue;
+        }
         // The acceleration loops of the two joints couple through the boom's inertia, so with
         // both joints closed the Ka ceiling is lower than either joint's alone: it is found on
         // the whole path (Kp at the tuned P gains, which the path check has just made stable,

@@ -26,14 +26,52 @@ pub fn load_file(path: &Path) -> Result<MachineModel> {
 
 /// Converts URDF text; `file` names it in errors.
 pub fn load_str(text: &str, file: &Path) -> Result<MachineModel> {
+    load_str_with(text, file, &MassOverrides::new())
+}
+
+/// Link masses that replace the URDF's (kg, by link name): the link's inertia is scaled with
+/// its mass (the same shape, uniformly denser or lighter); 0 removes the link's mass.
+pub type MassOverrides = std::collections::BTreeMap<String, f64>;
+
+/// [`load_str`] with some links' masses replaced. A name that is not a link of the URDF is
+/// refused.
+pub fn load_str_with(text: &str, file: &Path, masses: &MassOverrides) -> Result<MachineModel> {
     let err = |issue: UrdfIssue| Error::urdf(file, issue);
     check_depth(text).map_err(err)?;
-    let robot = urdf_rs::read_from_string(text).map_err(|e| {
+    let mut robot = urdf_rs::read_from_string(text).map_err(|e| {
         err(UrdfIssue::msg(format!(
             "not a valid URDF: {}",
             one_line(&e.to_string())
         )))
     })?;
+    for (name, &m) in masses {
+        let link = robot
+            .links
+            .iter_mut()
+            .find(|l| &l.name == name)
+            .ok_or_else(|| {
+                err(UrdfIssue::at(
+                    format!("link `{name}`"),
+                    "no such link (the scene's `links` table names it)",
+                ))
+            })?;
+        let inr = &mut link.inertial;
+        let m0 = inr.mass.value;
+        if m0 <= 0.0 && m > 0.0 {
+            return Err(err(UrdfIssue::at(
+                format!("link `{name}`"),
+                "has no mass to scale (its inertia is unknown); give it an <inertial> first",
+            )));
+        }
+        let f = if m0 > 0.0 { m / m0 } else { 0.0 };
+        inr.mass.value = m;
+        let i = &mut inr.inertia;
+        for v in [
+            &mut i.ixx, &mut i.iyy, &mut i.izz, &mut i.ixy, &mut i.ixz, &mut i.iyz,
+        ] {
+            *v *= f;
+        }
+    }
     let compliance = compliance_elements(text).map_err(err)?;
     convert(&robot, &compliance).map_err(err)
 }
@@ -709,12 +747,19 @@ pub const BUILTIN: &[(&str, &str)] = &[
 /// Loads a URDF by path; a path that does not exist but names a shipped URDF file loads the
 /// embedded copy (so the embedded default scene needs no files on disk).
 pub fn load_path_or_builtin(path: &Path) -> Result<MachineModel> {
+    load_path_or_builtin_with(path, &MassOverrides::new())
+}
+
+/// [`load_path_or_builtin`] with some links' masses replaced ([`load_str_with`]).
+pub fn load_path_or_builtin_with(path: &Path, masses: &MassOverrides) -> Result<MachineModel> {
     if !path.exists() {
         if let Some(name) = path.file_name().and_then(|n| n.to_str()) {
             if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == name) {
-                return load_str(text, &PathBuf::from(format!("<builtin>/{name}")));
+                return load_str_with(text, &PathBuf::from(format!("<builtin>/{name}")), masses);
             }
         }
     }
-    load_file(path)
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::urdf(path, UrdfIssue::msg(format!("cannot read: {e}"))))?;
+    load_str_with(&text, path, masses)
 }

@@ -6,13 +6,15 @@ mod overrides;
 mod source;
 mod validate;
 
-use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Invalid, Result};
 use crate::hydraulics::{CylinderParams, FluidParams, SupplyParams};
+use crate::model::urdf::MassOverrides;
 use crate::model::MachineModel;
 use crate::numerics::signal::Signal;
 
@@ -55,6 +57,9 @@ pub struct Scene {
     /// damping ratio.
     #[serde(default)]
     pub compliance: BTreeMap<String, ComplianceScene>,
+    /// URDF links changed by the scene, by link name (e.g. `links.payload.mass_kg`).
+    #[serde(default)]
+    pub links: BTreeMap<String, LinkScene>,
     /// Open-loop valve commands by joint name: the sum of the listed signals, clamped to ±1.
     #[serde(default)]
     pub inputs: BTreeMap<String, Vec<Signal>>,
@@ -308,9 +313,55 @@ impl Default for Output {
     }
 }
 
+/// A URDF link as the scene changes it.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkScene {
+    /// Replaces the link's URDF mass (kg, ≥ 0); its inertia scales with it (the same shape,
+    /// uniformly denser), its centre of mass stays. 0 removes the link's mass.
+    #[serde(default)]
+    pub mass_kg: Option<f64>,
+}
+
+/// Machine models already converted, by URDF path and link masses: a study loading many
+/// variants of one scene reads and converts each machine once. Shared between threads.
+#[derive(Default)]
+pub struct ModelCache(Mutex<HashMap<(PathBuf, Vec<(String, u64)>), MachineModel>>);
+
+impl ModelCache {
+    fn get(&self, path: &Path, masses: &MassOverrides) -> Result<MachineModel> {
+        let key = (
+            path.to_path_buf(),
+            masses
+                .iter()
+                .map(|(k, v)| (k.clone(), v.to_bits()))
+                .collect(),
+        );
+        if let Some(m) = self.0.lock().expect("model cache").get(&key) {
+            return Ok(m.clone());
+        }
+        let model = crate::model::urdf::load_path_or_builtin_with(path, masses)?;
+        self.0
+            .lock()
+            .expect("model cache")
+            .insert(key, model.clone());
+        Ok(model)
+    }
+}
+
 /// Parses and checks a scene against its machine; returns the scene and the machine model.
 pub fn load(source: &SceneSource, sets: &[String]) -> Result<(Scene, MachineModel)> {
     load_prepared(source, |_| {}, sets)
+}
+
+/// [`load`], converting the machine through `cache` (no file is re-read for a machine the
+/// cache holds).
+pub fn load_cached(
+    source: &SceneSource,
+    sets: &[String],
+    cache: &ModelCache,
+) -> Result<(Scene, MachineModel)> {
+    load_inner(source, |_| {}, sets, Some(cache))
 }
 
 /// [`load`] with a typed change of the parsed document before the user's `--set`s (which may
@@ -319,6 +370,15 @@ pub fn load_prepared(
     source: &SceneSource,
     prepare: impl FnOnce(&mut toml::Table),
     sets: &[String],
+) -> Result<(Scene, MachineModel)> {
+    load_inner(source, prepare, sets, None)
+}
+
+fn load_inner(
+    source: &SceneSource,
+    prepare: impl FnOnce(&mut toml::Table),
+    sets: &[String],
+    cache: Option<&ModelCache>,
 ) -> Result<(Scene, MachineModel)> {
     let scene_err = |msg: String| Error::scene_file(&source.path, msg);
     let mut table = toml::from_str::<toml::Table>(&source.text)
@@ -349,7 +409,18 @@ pub fn load_prepared(
     } else {
         source.dir.join(&scene.machine)
     };
-    let model = crate::model::urdf::load_path_or_builtin(&machine_path)?;
+    let mut masses = MassOverrides::new();
+    for (link, l) in &scene.links {
+        if let Some(m) = l.mass_kg {
+            Invalid::non_negative(m, format!("links.{link}.mass_kg"))
+                .map_err(|e| Error::scene(&source.path, e))?;
+            masses.insert(link.clone(), m);
+        }
+    }
+    let model = match cache {
+        Some(c) => c.get(&machine_path, &masses)?,
+        None => crate::model::urdf::load_path_or_builtin_with(&machine_path, &masses)?,
+    };
     scene
         .validate(&model)
         .map_err(|e| Error::scene(&source.path, e))?;

@@ -221,6 +221,16 @@ pub struct Summary {
     pub e_c_max_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub e_c_rms_m: Option<f64>,
+    /// Path runs with actuated joints: the stability test of `tune` and `compare` (no
+    /// blow-up, every valve command's chatter below 0.01, every joint at rest within
+    /// 0.02 rad/s in the last second, commands saturated in less than 1 % of the ticks), the
+    /// largest chatter and the saturated fraction.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stable: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub u_chatter_max: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub saturated_fraction: Option<f64>,
     /// Path runs: e_c per segment.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub segments: Vec<SegmentSummary>,

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Invalid, Result};
+use crate::experiments::toolkit::path::stability;
 use crate::scene::SceneSource;
 use crate::sim::Sim;
 use crate::telemetry::{Channel, ComplianceSummary, Quantity, Recording, Summary};
@@ -42,6 +43,8 @@ pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: 
     let e_c = Summary::e_c_from(recording);
     let drive = sim.drive_outcome();
     let joints: Vec<String> = sim.model().joints.iter().map(|j| j.name.clone()).collect();
+    let closed_loop = (sim.path().is_some() && !sim.actuators().is_empty())
+        .then(|| stability(sim, recording, result));
     Summary {
         scene: sim.scene().name.clone(),
         seed: sim.scene().seed,
@@ -58,6 +61,9 @@ pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: 
         physics_steps: sim.physics_steps(),
         e_c_max_m: e_c.0,
         e_c_rms_m: e_c.1,
+        stable: closed_loop.map(|s| s.stable),
+        u_chatter_max: closed_loop.map(|s| s.chatter_max),
+        saturated_fraction: closed_loop.map(|s| s.saturated_fraction),
         segments: sim
             .path()
             .map(|p| {

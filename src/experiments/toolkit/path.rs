@@ -93,6 +93,38 @@ pub fn gain_map<'a>(gains: impl IntoIterator<Item = (&'a String, f64)>) -> BTree
     gains.into_iter().map(|(j, g)| (j.clone(), g)).collect()
 }
 
+/// The stability test of a closed-loop run (see [`PathRun::stable`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Stability {
+    pub stable: bool,
+    /// The largest valve-command [`chatter`] of the actuated joints.
+    pub chatter_max: f64,
+    /// Fraction of ticks with a saturated command (over all valves).
+    pub saturated_fraction: f64,
+}
+
+/// [`Stability`] of a finished (or stopped) run.
+pub fn stability(sim: &Sim, rec: &Recording, result: &Result<()>) -> Stability {
+    let rate = sim.scene().rates.control_hz;
+    let (mut sat, mut settled, mut quiet, mut chatter_max) = (0usize, true, true, 0.0f64);
+    let tail = rate as usize;
+    for a in sim.actuators() {
+        let u = rec.series(Channel::Cylinder(a.joint, CylinderSignal::Command));
+        sat += u.iter().filter(|v| v.abs() >= 0.999).count();
+        let c = chatter(&u, rate);
+        quiet &= c < CHATTER_LIMIT;
+        chatter_max = chatter_max.max(c);
+        let qd = rec.series(Channel::Joint(a.joint, Quantity::Qd));
+        settled &= qd.len() > tail && qd[qd.len() - tail..].iter().all(|v| v.abs() < 0.02);
+    }
+    let frac = sat as f64 / (rec.rows.len().max(1) * sim.actuators().len().max(1)) as f64;
+    Stability {
+        stable: result.is_ok() && quiet && settled && frac < 0.01,
+        chatter_max,
+        saturated_fraction: frac,
+    }
+}
+
 /// Runs a path scene (see [`PathRun`]).
 pub fn path_run(sc: &Scene, model: &MachineModel) -> Result<PathRun> {
     let mut sim = Sim::new(sc, model.clone())?;
@@ -100,17 +132,8 @@ pub fn path_run(sc: &Scene, model: &MachineModel) -> Result<PathRun> {
     let start = std::time::Instant::now();
     let result = sim.run(&mut rec);
     let wall_s = start.elapsed().as_secs_f64();
-    let (mut sat, mut settled, mut quiet) = (0usize, true, true);
-    let tail = sc.rates.control_hz as usize;
-    for a in sim.actuators() {
-        let u = rec.series(Channel::Cylinder(a.joint, CylinderSignal::Command));
-        sat += u.iter().filter(|v| v.abs() >= 0.999).count();
-        quiet &= chatter(&u, sc.rates.control_hz) < CHATTER_LIMIT;
-        let qd = rec.series(Channel::Joint(a.joint, Quantity::Qd));
-        settled &= qd.len() > tail && qd[qd.len() - tail..].iter().all(|v| v.abs() < 0.02);
-    }
-    let frac = sat as f64 / (rec.rows.len().max(1) * sim.actuators().len().max(1)) as f64;
-    let stable = result.is_ok() && quiet && settled && frac < 0.01;
+    let st = stability(&sim, &rec, &result);
+    let (stable, frac) = (st.stable, st.saturated_fraction);
     Ok(PathRun {
         rec,
         sim,
