@@ -205,9 +205,11 @@ impl Error {
 
 impl Error {
     /// Whether the error is the user's input (exit code 2: a file, field, flag or path that
-    /// cannot be used) rather than a run that failed (exit code 1: a numerical blow-up).
+    /// cannot be used) rather than a run that failed (exit code 1: a numerical blow-up, a
+    /// full disk).
     pub fn is_bad_input(&self) -> bool {
         !matches!(self, Error::Numerical { .. })
+            && !matches!(self, Error::Io { source, .. } if source.kind() == std::io::ErrorKind::StorageFull)
     }
 
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {

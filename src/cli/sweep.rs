@@ -78,15 +78,19 @@ pub enum Sub {
     Plot {
         /// The sweep's results folder.
         dir: PathBuf,
-        /// The parameter along x.
+        /// The parameter along x (names, e.g. a feedback source, are drawn side by side);
+        /// without it, the columns a `*` metric matches side by side.
         #[arg(long)]
-        x: String,
+        x: Option<String>,
         /// The parameter along y (a heat map).
         #[arg(long)]
         y: Option<String>,
-        /// The metric (a column of results.csv).
+        /// The metric (a column of results.csv; without --x, a pattern with `*`).
         #[arg(long)]
         metric: String,
+        /// Only the points with this parameter value (repeat for several).
+        #[arg(long = "where", value_name = "KEY=VALUE")]
+        filters: Vec<String>,
         /// The figure [default: DIR/<metric>.svg].
         #[arg(long)]
         out: Option<PathBuf>,
@@ -109,9 +113,19 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
             x,
             y,
             metric,
+            filters,
             out,
         }) => {
-            let path = plot(&dir, &PlotOptions { x, y, metric, out })?;
+            let path = plot(
+                &dir,
+                &PlotOptions {
+                    x,
+                    y,
+                    metric,
+                    filters,
+                    out,
+                },
+            )?;
             println!("wrote {}", path.display());
             return Ok(ExitCode::SUCCESS);
         }

@@ -326,7 +326,10 @@ pub struct LinkScene {
 /// Machine models already converted, by URDF path and link masses: a study loading many
 /// variants of one scene reads and converts each machine once. Shared between threads.
 #[derive(Default)]
-pub struct ModelCache(Mutex<HashMap<(PathBuf, Vec<(String, u64)>), MachineModel>>);
+pub struct ModelCache(Mutex<HashMap<ModelKey, MachineModel>>);
+
+/// A converted machine's identity: its URDF path and the link masses (as bits) it was built with.
+type ModelKey = (PathBuf, Vec<(String, u64)>);
 
 impl ModelCache {
     fn get(&self, path: &Path, masses: &MassOverrides) -> Result<MachineModel> {

@@ -321,7 +321,14 @@ impl Sweep {
             id,
             point,
             rep: id % spp,
-            seed: case_seed(self.file.sweep.seed, id as u64),
+            seed: case_seed(
+                self.file.sweep.seed,
+                if self.file.sweep.common_seeds {
+                    (id % spp) as u64
+                } else {
+                    id as u64
+                },
+            ),
             values: self.design.point(point),
         }
     }

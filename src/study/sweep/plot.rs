@@ -12,8 +12,11 @@ use crate::error::{Error, Result};
 
 #[derive(Clone, Debug)]
 pub struct PlotOptions {
-    /// The parameter along x.
-    pub x: String,
+    /// The parameter along x; none: the metric's columns (a `*` pattern) side by side, each
+    /// with its 95 % interval.
+    pub x: Option<String>,
+    /// Only the points whose parameter has this value (`KEY=VALUE`, as in points.csv).
+    pub filters: Vec<String>,
     /// The parameter along y (a heat map).
     pub y: Option<String>,
     /// The metric column (as in `results.csv`).
@@ -88,7 +91,7 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
         .map(String::from)
         .collect();
     let col = |name: &str| head.iter().position(|h| h == name);
-    for p in std::iter::once(&o.x).chain(o.y.iter()) {
+    for p in o.x.iter().chain(o.y.iter()) {
         if !params.contains(p) {
             return Err(err(
                 dir,
@@ -99,29 +102,40 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
             ));
         }
     }
-    let mean_col = col(&format!("{}.mean", o.metric)).ok_or_else(|| {
-        let metrics: Vec<&str> = head
-            .iter()
-            .filter_map(|h| h.strip_suffix(".mean"))
-            .collect();
-        err(
-            dir,
-            format!(
-                "plot: `{}` is not a numeric metric of points.csv ({})",
-                o.metric,
-                metrics.join(", ")
-            ),
-        )
-    })?;
-    let lo_col = col(&format!("{}.ci95_lo", o.metric)).expect("written together");
-    let hi_col = col(&format!("{}.ci95_hi", o.metric)).expect("written together");
-    let rows: Vec<Vec<String>> = rd
+    let mut rows: Vec<Vec<String>> = rd
         .records()
         .map(|r| r.map(|r| r.iter().map(String::from).collect()))
         .collect::<std::result::Result<_, _>>()
         .map_err(|e| draw_err(&points, e))?;
-    let number = |s: &str| s.parse::<f64>().ok();
-    let xi = col(&o.x).expect("a parameter column");
+    for f in &o.filters {
+        let (k, v) = f.split_once('=').ok_or_else(|| Error::Flag {
+            flag: "--where".into(),
+            msg: format!("expected KEY=VALUE, got `{f}`"),
+        })?;
+        let c = col(k)
+            .filter(|_| params.iter().any(|p| p == k))
+            .ok_or_else(|| {
+                err(
+                    dir,
+                    format!(
+                        "plot: --where `{k}` is not a parameter of the sweep ({})",
+                        params.join(", ")
+                    ),
+                )
+            })?;
+        let same = |cell: &str| match (cell.parse::<f64>(), v.parse::<f64>()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => cell == v,
+        };
+        rows.retain(|r| same(&r[c]));
+        if rows.is_empty() {
+            return Err(err(dir, format!("plot: no point has {k} = {v}")));
+        }
+    }
+    let metrics: Vec<&str> = head
+        .iter()
+        .filter_map(|h| h.strip_suffix(".mean"))
+        .collect();
     let out = o
         .out
         .clone()
@@ -135,7 +149,40 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
             ),
         });
     }
-    let (xu, xf) = unit(&o.x);
+    let Some(xkey) = &o.x else {
+        return intervals(dir, &out, &m, &params, &head, &rows, &o.metric, &metrics);
+    };
+    let mean_col = col(&format!("{}.mean", o.metric)).ok_or_else(|| {
+        err(
+            dir,
+            format!(
+                "plot: `{}` is not a numeric metric of points.csv ({})",
+                o.metric,
+                metrics.join(", ")
+            ),
+        )
+    })?;
+    let lo_col = col(&format!("{}.ci95_lo", o.metric)).expect("written together");
+    let hi_col = col(&format!("{}.ci95_hi", o.metric)).expect("written together");
+    let number = |s: &str| s.parse::<f64>().ok();
+    let xi = col(xkey).expect("a parameter column");
+    // A parameter of names (e.g. the feedback source) is drawn at 0, 1, … with its names.
+    let categories: Option<Vec<String>> =
+        rows.iter().any(|r| number(&r[xi]).is_none()).then(|| {
+            let mut c: Vec<String> = Vec::new();
+            for r in &rows {
+                if !c.contains(&r[xi]) {
+                    c.push(r[xi].clone());
+                }
+            }
+            c
+        });
+    let xval = |s: &str| match &categories {
+        Some(c) => c.iter().position(|v| v == s).map(|i| i as f64),
+        None => number(s),
+    };
+    let (xu, xf) = unit(xkey);
+    let xf = if categories.is_some() { 1.0 } else { xf };
     let (mu, mf) = unit(&o.metric);
     let _ = (xu, mu);
     match &o.y {
@@ -143,12 +190,14 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
             // One series per combination of the other parameters.
             let others: Vec<(usize, &String)> = params
                 .iter()
-                .filter(|p| **p != o.x)
+                .filter(|p| *p != xkey)
                 .map(|p| (col(p).expect("parameter column"), p))
                 .collect();
-            let mut series: BTreeMap<String, Vec<(f64, f64, Option<(f64, f64)>)>> = BTreeMap::new();
+            // Per series: (x, mean, 95 % band) in plot units.
+            type Mark = (f64, f64, Option<(f64, f64)>);
+            let mut series: BTreeMap<String, Vec<Mark>> = BTreeMap::new();
             for r in &rows {
-                let (Some(x), Some(y)) = (number(&r[xi]), number(&r[mean_col])) else {
+                let (Some(x), Some(y)) = (xval(&r[xi]), number(&r[mean_col])) else {
                     continue;
                 };
                 let band = number(&r[lo_col]).zip(number(&r[hi_col]));
@@ -166,7 +215,7 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
             if series.is_empty() {
                 return Err(err(
                     dir,
-                    format!("plot: no point has a numeric `{}` and `{}`", o.x, o.metric),
+                    format!("plot: no point has a numeric `{xkey}` and `{}`", o.metric),
                 ));
             }
             let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
@@ -191,10 +240,9 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
             let root = SVGBackend::new(&out, (900, 600)).into_drawing_area();
             root.fill(&WHITE).map_err(|e| draw_err(&out, e))?;
             let title = format!(
-                "{}: {} over {}",
+                "{}: {} over {xkey}",
                 m["name"].as_str().unwrap_or("sweep"),
                 o.metric,
-                o.x
             );
             let mut chart = ChartBuilder::on(&root)
                 .caption(title, ("sans-serif", 20))
@@ -203,12 +251,25 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
                 .y_label_area_size(80)
                 .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
                 .map_err(|e| draw_err(&out, e))?;
-            chart
-                .configure_mesh()
-                .x_desc(label(&o.x))
-                .y_desc(format!("{} (mean, 95 % interval)", label(&o.metric)))
-                .draw()
-                .map_err(|e| draw_err(&out, e))?;
+            let cat_label = |v: &f64| match &categories {
+                Some(c) => {
+                    let i = v.round();
+                    if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < c.len() {
+                        c[i as usize].clone()
+                    } else {
+                        String::new()
+                    }
+                }
+                None => format!("{v}"),
+            };
+            let mut mesh = chart.configure_mesh();
+            mesh.x_desc(label(xkey))
+                .y_desc(format!("{} (mean, 95 % interval)", label(&o.metric)));
+            if categories.is_some() {
+                mesh.x_labels(categories.as_ref().map_or(10, |c| 4 * c.len() + 1))
+                    .x_label_formatter(&cat_label);
+            }
+            mesh.draw().map_err(|e| draw_err(&out, e))?;
             for (i, (name, s)) in series.iter().enumerate() {
                 let color = Palette99::pick(i).to_rgba();
                 let band: Vec<(f64, f64)> = s
@@ -255,14 +316,14 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
         }
         Some(ykey) => {
             let yi = col(ykey).expect("a parameter column");
-            let others: Vec<&String> = params.iter().filter(|p| *p != &o.x && *p != ykey).collect();
+            let others: Vec<&String> = params.iter().filter(|p| *p != xkey && *p != ykey).collect();
             for p in &others {
                 let c = col(p).expect("parameter column");
                 let first = rows.first().map(|r| r[c].clone());
                 if rows.iter().any(|r| Some(&r[c]) != first.as_ref()) {
                     return Err(err(
                         dir,
-                        format!("plot: the heat map over `{}` and `{ykey}` has several values of `{p}`; plot a sweep that fixes it", o.x),
+                        format!("plot: the heat map over `{xkey}` and `{ykey}` has several values of `{p}`; pick one with --where {p}=VALUE"),
                     ));
                 }
             }
@@ -283,7 +344,7 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
             if cells.is_empty() {
                 return Err(err(
                     dir,
-                    format!("plot: no point has numeric `{}` and `{ykey}`", o.x),
+                    format!("plot: no point has numeric `{xkey}` and `{ykey}`"),
                 ));
             }
             xs.sort_by(f64::total_cmp);
@@ -341,7 +402,7 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
                         String::new()
                     }
                 })
-                .x_desc(label(&o.x))
+                .x_desc(label(xkey))
                 .y_desc(label(ykey))
                 .draw()
                 .map_err(|e| draw_err(&out, e))?;
@@ -403,4 +464,167 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
         }
     }
     Ok(out)
+}
+
+/// Whether a column name matches a metric pattern (`*` stands for one dotted segment).
+fn matches(pattern: &str, column: &str) -> bool {
+    let (p, c): (Vec<&str>, Vec<&str>) =
+        (pattern.split('.').collect(), column.split('.').collect());
+    p.len() == c.len() && p.iter().zip(&c).all(|(a, b)| *a == "*" || a == b)
+}
+
+/// No x parameter: each metric column matching `pattern` at 0, 1, … with its mean and 95 %
+/// interval as an error bar, one marker per point (offset side by side).
+#[allow(clippy::too_many_arguments)]
+fn intervals(
+    dir: &Path,
+    out: &Path,
+    m: &serde_json::Value,
+    params: &[String],
+    head: &[String],
+    rows: &[Vec<String>],
+    pattern: &str,
+    metrics: &[&str],
+) -> Result<PathBuf> {
+    let cols: Vec<&str> = metrics
+        .iter()
+        .copied()
+        .filter(|c| matches(pattern, c))
+        .collect();
+    if cols.is_empty() {
+        return Err(err(
+            dir,
+            format!(
+                "plot: no numeric metric of points.csv matches `{pattern}` ({})",
+                metrics.join(", ")
+            ),
+        ));
+    }
+    let col = |name: &str| head.iter().position(|h| h == name);
+    let number = |s: &str| s.parse::<f64>().ok();
+    let (_, mf) = unit(pattern);
+    // The part of each column the pattern's `*` matched names it on the axis.
+    let names: Vec<String> = cols
+        .iter()
+        .map(|c| {
+            let p: Vec<&str> = pattern.split('.').collect();
+            let parts: Vec<&str> = c
+                .split('.')
+                .zip(&p)
+                .filter(|(_, q)| **q == "*")
+                .map(|(s, _)| s)
+                .collect();
+            if parts.is_empty() {
+                c.to_string()
+            } else {
+                parts.join(".")
+            }
+        })
+        .collect();
+    let mut marks = Vec::new();
+    let (mut y0, mut y1) = (f64::MAX, f64::MIN);
+    for (k, r) in rows.iter().enumerate() {
+        for (i, c) in cols.iter().enumerate() {
+            let get = |s: &str| {
+                col(&format!("{c}.{s}"))
+                    .and_then(|j| number(&r[j]))
+                    .map(|v| v * mf)
+            };
+            if let Some(mean) = get("mean") {
+                let band = get("ci95_lo").zip(get("ci95_hi"));
+                let (l, h) = band.unwrap_or((mean, mean));
+                y0 = y0.min(l);
+                y1 = y1.max(h);
+                marks.push((k, i, mean, band));
+            }
+        }
+    }
+    if marks.is_empty() {
+        return Err(err(
+            dir,
+            format!("plot: no point has a value of `{pattern}`"),
+        ));
+    }
+    let pad = if y1 > y0 {
+        0.08 * (y1 - y0)
+    } else {
+        y0.abs().max(1.0) * 0.05
+    };
+    let n = cols.len();
+    let root = SVGBackend::new(out, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw_err(out, e))?;
+    let title = format!(
+        "{}: {pattern} (mean and 95 % interval)",
+        m["name"].as_str().unwrap_or("sweep")
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(-0.5..(n as f64 - 0.5), (y0 - pad)..(y1 + pad))
+        .map_err(|e| draw_err(out, e))?;
+    let label_of = |v: &f64| {
+        let i = v.round();
+        if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < n {
+            names[i as usize].clone()
+        } else {
+            String::new()
+        }
+    };
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(4 * n + 1)
+        .x_label_formatter(&label_of)
+        .y_desc(label(pattern))
+        .draw()
+        .map_err(|e| draw_err(out, e))?;
+    let nrows = rows.len();
+    for (k, row) in rows.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        let dx = |k: usize| 0.15 * (k as f64 - (nrows as f64 - 1.0) / 2.0) / nrows.max(1) as f64;
+        let mine: Vec<_> = marks.iter().filter(|m| m.0 == k).collect();
+        for &&(_, i, mean, band) in &mine {
+            let x = i as f64 + dx(k);
+            if let Some((l, h)) = band {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(x, l), (x, h)],
+                        color.stroke_width(2),
+                    )))
+                    .map_err(|e| draw_err(out, e))?;
+                for y in [l, h] {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(x - 0.05, y), (x + 0.05, y)],
+                            color.stroke_width(2),
+                        )))
+                        .map_err(|e| draw_err(out, e))?;
+                }
+            }
+            let dot = chart
+                .draw_series(std::iter::once(Circle::new((x, mean), 4, color.filled())))
+                .map_err(|e| draw_err(out, e))?;
+            if i == mine[0].1 && nrows > 1 {
+                let name = params
+                    .iter()
+                    .filter_map(|p| col(p).map(|c| format!("{p} = {}", row[c])))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                dot.label(name)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+            }
+        }
+    }
+    if nrows > 1 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| draw_err(out, e))?;
+    }
+    root.present().map_err(|e| draw_err(out, e))?;
+    Ok(out.to_path_buf())
 }

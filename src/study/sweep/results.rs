@@ -119,7 +119,11 @@ pub fn manifest(sweep: &Sweep, shard: Option<Shard>) -> serde_json::Value {
         "parameters": sweep.design.params().iter().map(|p| serde_json::json!({"name": p.name, "keys": p.keys})).collect::<Vec<_>>(),
         "metrics": t.metrics,
         "case_order": "case k is point k / seeds_per_point, repetition k % seeds_per_point; grid points in row-major order of the parameters as listed (the first varies slowest); random and lhs points 0..samples-1",
-        "case_seed": "mix(mix(sweep.seed) ^ k) >> 11, mix = SplitMix64's output function",
+        "case_seed": if t.common_seeds {
+            "mix(mix(sweep.seed) ^ r) >> 11 with r = k % seeds_per_point (common_seeds), mix = SplitMix64's output function"
+        } else {
+            "mix(mix(sweep.seed) ^ k) >> 11, mix = SplitMix64's output function"
+        },
         "shard": shard.map(|s| serde_json::json!({"index": s.index, "count": s.count})),
         "file": sweep.file,
     })
@@ -329,9 +333,11 @@ pub fn write_tables(
     let columns: Vec<String> = columns.into_iter().map(|(_, c)| c).collect();
     let stat_cols: Vec<&String> = columns.iter().filter(|c| numeric.contains(*c)).collect();
 
-    let results_path = dir.join("results.csv");
-    let points_path = dir.join("points.csv");
-    let timing_path = dir.join("timing.csv");
+    // Each table is written beside its final name and renamed over it, so that a full disk
+    // leaves the last complete tables (and the records) as they were.
+    let results_path = dir.join("results.csv.tmp");
+    let points_path = dir.join("points.csv.tmp");
+    let timing_path = dir.join("timing.csv.tmp");
     let mut results =
         csv::Writer::from_path(&results_path).map_err(|e| csv_err(&results_path, e))?;
     let mut points = csv::Writer::from_path(&points_path).map_err(|e| csv_err(&points_path, e))?;
@@ -423,6 +429,11 @@ pub fn write_tables(
     results.flush().map_err(|e| Error::io(&results_path, e))?;
     points.flush().map_err(|e| Error::io(&points_path, e))?;
     timing.flush().map_err(|e| Error::io(&timing_path, e))?;
+    drop((results, points, timing));
+    for name in ["results.csv", "points.csv", "timing.csv"] {
+        let tmp = dir.join(format!("{name}.tmp"));
+        std::fs::rename(&tmp, dir.join(name)).map_err(|e| Error::io(&tmp, e))?;
+    }
     Ok(())
 }
 
@@ -536,13 +547,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             ));
         }
     } else if out.is_dir()
+        && !dirs.iter().any(|d| d.parent() == Some(out))
         && std::fs::read_dir(out)
             .map_err(|e| Error::io(out, e))?
-            .any(|e| e.is_ok_and(|e| !dirs.contains(&e.path())))
+            .next()
+            .is_some()
     {
+        // (The shards' parent folder, as `--emit slurm` lays them out, is welcome.)
         return Err(folder_err(
             out,
-            "is not empty and has no sweep.json (not a sweep's folder): use another --out".into(),
+            "is not empty, has no sweep.json and holds none of the shards: use another --out"
+                .into(),
         ));
     }
     std::fs::create_dir_all(cases_dir(out)).map_err(|e| Error::io(out, e))?;

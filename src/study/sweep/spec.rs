@@ -76,6 +76,11 @@ pub struct SweepTable {
     pub seed: u64,
     #[serde(default = "one")]
     pub seeds_per_point: usize,
+    /// Common random numbers: repetition r of every point gets the same seed (derived from
+    /// the sweep seed and r), so that differences between points are paired. Default: each
+    /// case its own seed.
+    #[serde(default)]
+    pub common_seeds: bool,
     #[serde(default)]
     pub design: DesignKind,
     /// `random` and `lhs`: the number of points.
