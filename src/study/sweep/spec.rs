@@ -183,7 +183,7 @@ impl Values {
                 .collect(),
             &Values::Logspace(a, b, n) => (0..n)
                 .map(|i| {
-                    let x = if n == 1 {
+                    let x = if i == 0 {
                         a
                     } else if i + 1 == n {
                         b
