@@ -369,7 +369,9 @@ pub fn tune_with(source: &SceneSource, sets: &[String], opts: &TuneOptions) -> R
             let p_lim = limit(0.05, 20.0, 9, |kp| Ok(!r.oscillates(kp, 0.0)?))?;
             // With the noise criterion the passing Ka need not form an interval, so the ceiling
             // is scanned up from 0 (the last Ka before the first failure), not bisected.
-            let ka_single = if opts.valve_noise_ratio.is_some() {
+            let ka_single = if opts.p_only {
+                0.0
+            } else if opts.valve_noise_ratio.is_some() {
                 scan_limit(0.0, 0.5, NOISE_SCAN_STEP, |ka| {
                     Ok(!r.oscillates(0.8 * p_lim, ka)?)
                 })?
