@@ -632,3 +632,49 @@ fn emit_slurm_writes_an_array_job() {
     }
     assert!(out.is_dir(), "the log folder exists before sbatch");
 }
+
+// Rule: a case that blows up is a `failed` row with its error (the time and the cause), its
+// partial summary's metrics kept, and left out of its point's statistics; the sweep goes on
+// and exits 0.
+#[test]
+fn a_blown_up_case_is_a_failed_row_not_the_end_of_the_sweep() {
+    let d = tmp("blowup");
+    let scene = common::scene_path("hiab_passive_swing.toml");
+    let f = d.join("blowup.toml");
+    std::fs::write(
+        &f,
+        format!(
+            "[sweep]\nscene = \"{}\"\nseed = 1\nseeds_per_point = 2\nmetrics = [\"sim_time_s\", \"joints.lift.qd_max_abs_rad_s\"]\n[parameters]\n\"physics.gravity_m_s2\" = [3000.0, 9.81]\n",
+            scene.display()
+        ),
+    )
+    .unwrap();
+    let out = d.join("out");
+    let msg = ok(&["sweep", s(&f), "--out", s(&out)]);
+    assert!(msg.contains("2 failed"), "{msg}");
+    let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let head = rd.headers().unwrap().clone();
+    let at = |n: &str| head.iter().position(|h| h == n).unwrap();
+    let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
+    for r in &rows[..2] {
+        assert_eq!(&r[at("status")], "failed");
+        assert!(
+            r[at("error")].starts_with("t = ") && r[at("error")].contains("blow-up"),
+            "{:?}",
+            r
+        );
+        let t: f64 = r[at("sim_time_s")].parse().unwrap();
+        assert!(t > 0.0, "the partial summary's metrics are kept");
+    }
+    for r in &rows[2..] {
+        assert_eq!((&r[at("status")], &r[at("error")]), ("ok", ""));
+    }
+    let points = read(&out.join("points.csv"));
+    let p: Vec<Vec<&str>> = points.lines().map(|l| l.split(',').collect()).collect();
+    let c = |n: &str| p[0].iter().position(|h| *h == n).unwrap();
+    assert_eq!(
+        (p[1][c("cases")], p[1][c("ok")], p[1][c("sim_time_s.mean")]),
+        ("2", "0", "")
+    );
+    assert_eq!((p[2][c("cases")], p[2][c("ok")]), ("2", "2"));
+}
