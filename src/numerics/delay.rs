@@ -12,12 +12,24 @@ pub fn lag_and_residual(truth: &[f64], est: &[f64], max_shift: usize) -> Option<
         return None;
     }
     // Every shift is scored over the same samples k ∈ [max_shift, n).
+    // Four partial sums (so that the loop vectorises; a run's summary calls this for every
+    // joint and estimator, 51 shifts of 8000 samples each on the default scene).
     let ms = |d: usize| -> f64 {
         let m = n - max_shift;
-        (max_shift..n)
-            .map(|k| (est[k] - truth[k - d]).powi(2))
-            .sum::<f64>()
-            / m as f64
+        let (e, t) = (&est[max_shift..], &truth[max_shift - d..n - d]);
+        let mut acc = [0.0f64; 4];
+        let (mut ce, mut ct) = (e.chunks_exact(4), t.chunks_exact(4));
+        for (a, b) in (&mut ce).zip(&mut ct) {
+            for i in 0..4 {
+                let x = a[i] - b[i];
+                acc[i] += x * x;
+            }
+        }
+        let mut sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        for (a, b) in ce.remainder().iter().zip(ct.remainder()) {
+            sum += (a - b) * (a - b);
+        }
+        sum / m as f64
     };
     let scores: Vec<f64> = (0..=max_shift).map(ms).collect();
     let (best, &s0) = scores

@@ -126,6 +126,7 @@ pub fn run(
                 let mut worker = Worker {
                     sweep,
                     sim: None,
+                    sim_s: None,
                     table_i: &table_i,
                 };
                 loop {
@@ -254,6 +255,8 @@ struct Worker<'a> {
     sweep: &'a Sweep,
     /// `run`: the last case's point and simulation (reset for the next seed of that point).
     sim: Option<(usize, Sim)>,
+    /// `run`: the last case's time inside the simulation.
+    sim_s: Option<f64>,
     /// `compare`: Table I identified once for the whole sweep (it does not depend on the
     /// cases: the built-in valve-step scene without the parameters).
     table_i: &'a OnceLock<std::result::Result<Vec<JointFigures>, String>>,
@@ -262,6 +265,7 @@ struct Worker<'a> {
 impl Worker<'_> {
     fn run_case(&mut self, case: &Case, dir: &Path, keep: Keep) -> CaseRecord {
         let start = Instant::now();
+        self.sim_s = None;
         let outcome = self.experiment(case, dir, keep);
         let wall_s = start.elapsed().as_secs_f64();
         let (status, error, result) = match outcome {
@@ -294,6 +298,7 @@ impl Worker<'_> {
             status: status.into(),
             error,
             wall_s,
+            sim_s: self.sim_s,
             metrics,
             result,
         }
@@ -375,6 +380,7 @@ impl Worker<'_> {
         keep: Keep,
     ) -> Result<(serde_json::Value, Option<String>)> {
         let sw = self.sweep;
+        let built = Instant::now();
         let reuse = matches!(&self.sim, Some((p, _)) if *p == case.point);
         if reuse {
             let (_, sim) = self.sim.as_mut().expect("checked");
@@ -387,12 +393,15 @@ impl Worker<'_> {
             check_row_memory(&sw.base, &sim)?;
             self.sim = Some((case.point, sim));
         }
+        let build_s = built.elapsed().as_secs_f64();
         let (_, sim) = self.sim.as_mut().expect("built");
         let (summary, error) = if keep == Keep::Summary {
             let mut rec = Recording::default();
             let start = Instant::now();
             let result = sim.run(&mut rec);
-            let summary = summarize(sim, &rec, &result, start.elapsed().as_secs_f64());
+            let run_s = start.elapsed().as_secs_f64();
+            self.sim_s = Some(build_s + run_s);
+            let summary = summarize(sim, &rec, &result, run_s);
             (summary, result.err().map(|e| e.to_string()))
         } else {
             let out = results::case_dir(dir, case.id);
@@ -402,6 +411,7 @@ impl Worker<'_> {
                 ..Default::default()
             };
             let o = run::run_loaded(sim, out, &record);
+            self.sim_s = Some(build_s + o.summary.wall_time_s);
             let mut errs: Vec<String> = o.error.iter().map(|e| e.to_string()).collect();
             errs.extend(o.write_errors);
             errs.extend(o.sink_errors);

@@ -47,6 +47,10 @@ pub fn unit(key: &str) -> (&'static str, f64) {
         .map_or(("", 1.0), |&(_, u, f)| (u, f))
 }
 
+/// Tick labels and axis descriptions (SVG text, rendered by the viewer's sans-serif font).
+const LABELS: (&str, u32) = ("sans-serif", 14);
+const DESC: (&str, u32) = ("sans-serif", 16);
+
 fn label(key: &str) -> String {
     match unit(key).0 {
         "" => key.to_string(),
@@ -263,6 +267,7 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
                 None => format!("{v}"),
             };
             let mut mesh = chart.configure_mesh();
+            mesh.label_style(LABELS).axis_desc_style(DESC);
             mesh.x_desc(label(xkey))
                 .y_desc(format!("{} (mean, 95 % interval)", label(&o.metric)));
             if categories.is_some() {
@@ -383,6 +388,8 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
                 .map_err(|e| draw_err(&out, e))?;
             chart
                 .configure_mesh()
+                .label_style(LABELS)
+                .axis_desc_style(DESC)
                 .disable_mesh()
                 .x_labels(nx.min(20) * 2 + 1)
                 .y_labels(ny.min(20) * 2 + 1)
@@ -447,6 +454,7 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
                 .build_cartesian_2d(0.0..1.0, vmin..(vmin + span))
                 .map_err(|e| draw_err(&out, e))?;
             cb.configure_mesh()
+                .label_style(LABELS)
                 .disable_mesh()
                 .disable_x_axis()
                 .y_labels(6)
@@ -574,6 +582,8 @@ fn intervals(
     };
     chart
         .configure_mesh()
+        .label_style(LABELS)
+        .axis_desc_style(DESC)
         .disable_x_mesh()
         .x_labels(4 * n + 1)
         .x_label_formatter(&label_of)

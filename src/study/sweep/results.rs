@@ -26,6 +26,9 @@ pub struct CaseRecord {
     pub status: String,
     pub error: Option<String>,
     pub wall_s: f64,
+    /// `run`: of that, the time inside the simulation (`Sim::new` or `Sim::reset_with_seed`,
+    /// and `Sim::run`).
+    pub sim_s: Option<f64>,
     /// (metric index in `sweep.metrics`, column, value), in metric order.
     pub metrics: Vec<(usize, String, serde_json::Value)>,
     /// The experiment's full result (`run`: its `summary.json`), null if it failed before one.
@@ -43,6 +46,7 @@ struct RecordRow {
     status: String,
     error: Option<String>,
     wall_s: f64,
+    sim_s: Option<f64>,
     metrics: Vec<(usize, String, serde_json::Value)>,
 }
 
@@ -361,7 +365,7 @@ pub fn write_tables(
         .write_record(&phead)
         .map_err(|e| csv_err(&points_path, e))?;
     timing
-        .write_record(["id", "wall_s"])
+        .write_record(["id", "wall_s", "sim_s"])
         .map_err(|e| csv_err(&timing_path, e))?;
 
     // Pass 2: the rows, and each point's statistics once its cases are read (a point's cases
@@ -400,7 +404,11 @@ pub fn write_tables(
             .write_record(&row)
             .map_err(|e| csv_err(&results_path, e))?;
         timing
-            .write_record([r.id.to_string(), num(r.wall_s)])
+            .write_record([
+                r.id.to_string(),
+                num(r.wall_s),
+                r.sim_s.map_or(String::new(), num),
+            ])
             .map_err(|e| csv_err(&timing_path, e))?;
         if acc.as_ref().is_some_and(|a| a.point != r.point) {
             flush(acc.as_ref().expect("checked"), &mut points)?;
