@@ -499,6 +499,7 @@ fn the_shipped_sweeps_run_reduced_and_plot() {
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".toml"))
         .collect();
     names.sort();
     assert_eq!(
