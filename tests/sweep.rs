@@ -679,3 +679,75 @@ fn a_blown_up_case_is_a_failed_row_not_the_end_of_the_sweep() {
     );
     assert_eq!((p[2][c("cases")], p[2][c("ok")]), ("2", "2"));
 }
+
+// Rule: `--keep telemetry` adds each case's telemetry.csv, sensors.csv and summary.json under
+// cases/<id>/ and leaves the tables as `--keep summary` writes them; no progress bar is drawn
+// when stderr is not a terminal; `--keep` is refused for an experiment without run files.
+#[test]
+fn keep_telemetry_adds_the_run_files_and_leaves_the_tables() {
+    let d = tmp("keep");
+    let f = small_sweep(&d, 1, "");
+    let (plain, kept) = (d.join("plain"), d.join("kept"));
+    let o = boomlab(&["sweep", s(&f), "--out", s(&plain)]);
+    assert!(o.status.success());
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    ok(&["sweep", s(&f), "--out", s(&kept), "--keep", "telemetry"]);
+    assert_same_tables(&plain, &kept);
+    for id in 0..6 {
+        let case = kept.join(format!("cases/{id:06}"));
+        for file in ["telemetry.csv", "sensors.csv", "summary.json"] {
+            assert!(case.join(file).is_file(), "{}/{file}", case.display());
+        }
+        let rows = read(&case.join("telemetry.csv")).lines().count();
+        assert_eq!(rows, 1 + 1500, "3 s at 500 Hz and a header");
+    }
+    assert!(!plain.join("cases/000000").exists());
+    let cmp = common::repo().join("scenes/sweeps/compare_20_seeds.toml");
+    assert_bad_input(
+        &boomlab(&[
+            "sweep",
+            s(&cmp),
+            "--reduced",
+            "--keep",
+            "all",
+            "--out",
+            s(&d.join("c")),
+        ]),
+        &["--keep", "compare"],
+    );
+}
+
+// Rule: the fingerprint covers the base scene's machine: a URDF edited between two runs into
+// one folder makes it another sweep's folder (refused), not a silent mix of two machines.
+#[test]
+fn an_edited_machine_makes_another_sweep() {
+    let d = tmp("urdf");
+    std::fs::create_dir_all(d.join("urdf")).unwrap();
+    std::fs::create_dir_all(d.join("scenes")).unwrap();
+    let urdf = d.join("urdf/hiab031.urdf");
+    std::fs::copy(common::repo().join("urdf/hiab031.urdf"), &urdf).unwrap();
+    std::fs::copy(
+        common::scene_path("hiab_path_sfc_mems.toml"),
+        d.join("scenes/base.toml"),
+    )
+    .unwrap();
+    let f = d.join("scenes/s.toml");
+    std::fs::write(
+        &f,
+        "[sweep]\nscene = \"base.toml\"\nseed = 1\nset = [\"duration_s=3.0\", \"path.segment_s=0.6\", \"path.start_s=0.2\"]\nmetrics = [\"e_c_max_m\"]\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    ok(&["sweep", s(&f), "--out", s(&out)]);
+    ok(&["sweep", s(&f), "--out", s(&out)]);
+    let text = read(&urdf).replace("<mass value=\"475\"/>", "<mass value=\"400\"/>");
+    std::fs::write(&urdf, text).unwrap();
+    assert_bad_input(
+        &boomlab(&["sweep", s(&f), "--out", s(&out)]),
+        &["another sweep"],
+    );
+}

@@ -750,6 +750,18 @@ pub fn load_path_or_builtin(path: &Path) -> Result<MachineModel> {
     load_path_or_builtin_with(path, &MassOverrides::new())
 }
 
+/// The URDF text [`load_path_or_builtin`] would read for `path` (the file, else the embedded
+/// copy of that name), if any.
+pub fn text_or_builtin(path: &Path) -> Option<String> {
+    std::fs::read_to_string(path).ok().or_else(|| {
+        let name = path.file_name()?.to_str()?;
+        BUILTIN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| t.to_string())
+    })
+}
+
 /// [`load_path_or_builtin`] with some links' masses replaced ([`load_str_with`]).
 pub fn load_path_or_builtin_with(path: &Path, masses: &MassOverrides) -> Result<MachineModel> {
     if !path.exists() {

@@ -238,7 +238,16 @@ impl Sweep {
                 format!("<builtin>/{}", e.default_scene()),
             ),
         };
-        let fingerprint = fingerprint(&file, &base.text);
+        // The base scene's machine, as its text: a URDF edited between two runs into one folder
+        // makes it another sweep.
+        let machine_text = toml::from_str::<toml::Table>(&base.text)
+            .ok()
+            .and_then(|t| t.get("machine").and_then(|m| m.as_str()).map(PathBuf::from))
+            .or_else(|| Some(PathBuf::from("../urdf/hiab031.urdf")))
+            .map(|m| if m.is_absolute() { m } else { base.dir.join(m) })
+            .and_then(|p| crate::model::urdf::text_or_builtin(&p))
+            .unwrap_or_default();
+        let fingerprint = fingerprint(&file, &base.text, &machine_text);
         let sweep = Sweep {
             path: path.to_path_buf(),
             file,
@@ -364,12 +373,14 @@ pub fn fnv1a(parts: &[&[u8]]) -> String {
     format!("{h:016x}")
 }
 
-/// The sweep's identity: boomlab's version, the resolved file and the base scene's text.
-fn fingerprint(file: &SweepFile, base_text: &str) -> String {
+/// The sweep's identity: boomlab's version, the resolved file, the base scene's text and its
+/// machine's URDF text.
+fn fingerprint(file: &SweepFile, base_text: &str, machine_text: &str) -> String {
     let resolved = serde_json::to_string(file).expect("json");
     fnv1a(&[
         env!("CARGO_PKG_VERSION").as_bytes(),
         resolved.as_bytes(),
         base_text.as_bytes(),
+        machine_text.as_bytes(),
     ])
 }

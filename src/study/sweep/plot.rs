@@ -51,6 +51,16 @@ pub fn unit(key: &str) -> (&'static str, f64) {
 const LABELS: (&str, u32) = ("sans-serif", 14);
 const DESC: (&str, u32) = ("sans-serif", 16);
 
+/// The label at a whole-number axis position (a category or a heat-map cell), nothing between.
+fn index_label(v: f64, labels: &[String]) -> String {
+    let i = v.round();
+    if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
+        labels[i as usize].clone()
+    } else {
+        String::new()
+    }
+}
+
 fn label(key: &str) -> String {
     match unit(key).0 {
         "" => key.to_string(),
@@ -72,21 +82,8 @@ fn draw_err(path: &Path, e: impl std::fmt::Display) -> Error {
 /// Writes the figure; returns its path.
 pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
     let points = dir.join("points.csv");
-    let manifest = dir.join("sweep.json");
-    let m: serde_json::Value = std::fs::read_to_string(&manifest)
-        .map_err(|e| Error::io(&manifest, e))
-        .and_then(|t| {
-            serde_json::from_str(&t)
-                .map_err(|e| err(&manifest, format!("not a sweep manifest: {e}")))
-        })?;
-    let params: Vec<String> = m["parameters"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|p| p["name"].as_str().map(String::from))
-                .collect()
-        })
-        .unwrap_or_default();
+    let m = super::results::read_manifest(dir)?;
+    let params = super::results::manifest_params(&m);
     let mut rd = csv::Reader::from_path(&points).map_err(|e| draw_err(&points, e))?;
     let head: Vec<String> = rd
         .headers()
@@ -256,14 +253,7 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
                 .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
                 .map_err(|e| draw_err(&out, e))?;
             let cat_label = |v: &f64| match &categories {
-                Some(c) => {
-                    let i = v.round();
-                    if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < c.len() {
-                        c[i as usize].clone()
-                    } else {
-                        String::new()
-                    }
-                }
+                Some(c) => index_label(*v, c),
                 None => format!("{v}"),
             };
             let mut mesh = chart.configure_mesh();
@@ -393,22 +383,8 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
                 .disable_mesh()
                 .x_labels(nx.min(20) * 2 + 1)
                 .y_labels(ny.min(20) * 2 + 1)
-                .x_label_formatter(&|v| {
-                    let i = (v - 0.5).round();
-                    if (v - 0.5 - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < nx {
-                        xlab[i as usize].clone()
-                    } else {
-                        String::new()
-                    }
-                })
-                .y_label_formatter(&|v| {
-                    let i = (v - 0.5).round();
-                    if (v - 0.5 - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < ny {
-                        ylab[i as usize].clone()
-                    } else {
-                        String::new()
-                    }
-                })
+                .x_label_formatter(&|v| index_label(*v - 0.5, &xlab))
+                .y_label_formatter(&|v| index_label(*v - 0.5, &ylab))
                 .x_desc(label(xkey))
                 .y_desc(label(ykey))
                 .draw()
@@ -572,14 +548,7 @@ fn intervals(
         .y_label_area_size(80)
         .build_cartesian_2d(-0.5..(n as f64 - 0.5), (y0 - pad)..(y1 + pad))
         .map_err(|e| draw_err(out, e))?;
-    let label_of = |v: &f64| {
-        let i = v.round();
-        if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < n {
-            names[i as usize].clone()
-        } else {
-            String::new()
-        }
-    };
+    let label_of = |v: &f64| index_label(*v, &names);
     chart
         .configure_mesh()
         .label_style(LABELS)

@@ -139,7 +139,8 @@ fn manifest_bytes(m: &serde_json::Value) -> Vec<u8> {
     b
 }
 
-fn read_manifest(dir: &Path) -> Result<serde_json::Value> {
+/// A folder's `sweep.json`.
+pub fn read_manifest(dir: &Path) -> Result<serde_json::Value> {
     let p = dir.join("sweep.json");
     let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
     serde_json::from_str(&text).map_err(|e| Error::Sweep {
@@ -203,6 +204,18 @@ pub fn open_folder(dir: &Path, sweep: &Sweep, shard: Option<Shard>) -> Result<()
     }
     std::fs::create_dir_all(cases_dir(dir)).map_err(|e| Error::io(dir, e))?;
     write_atomic(&dir.join("sweep.json"), &manifest_bytes(&want))
+}
+
+/// The parameter names a manifest lists, in order.
+pub fn manifest_params(m: &serde_json::Value) -> Vec<String> {
+    m["parameters"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|p| p["name"].as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 fn shard_text(v: &serde_json::Value) -> String {
@@ -584,14 +597,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             }
         }
     }
-    let params: Vec<String> = m0["parameters"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|p| p["name"].as_str().map(String::from))
-                .collect()
-        })
-        .unwrap_or_default();
+    let params = manifest_params(&m0);
     let ids: Vec<usize> = (0..n).collect();
     write_tables(out, &ids, &fingerprint, &params)?;
     Ok(n)
