@@ -4,17 +4,9 @@
 
 mod common;
 
-use common::assert_bad_input;
+use common::{assert_bad_input, boomlab};
 
-use std::process::{Command, Output};
-
-fn boomlab(args: &[&str]) -> Output {
-    Command::new(common::boomlab_bin())
-        .args(args)
-        .current_dir(common::repo())
-        .output()
-        .expect("boomlab runs")
-}
+use std::process::Output;
 
 fn tmp(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("boomlab-test-{}-{name}", std::process::id()));

@@ -9,14 +9,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::assert_bad_input;
+use common::{assert_bad_input, boomlab};
 
-fn boomlab(args: &[&str]) -> Output {
-    Command::new(common::boomlab_bin())
-        .args(args)
-        .current_dir(common::repo())
-        .output()
-        .expect("boomlab runs")
+/// `boomlab sweep merge DIRS… --out OUT`.
+fn merge(dirs: &[&Path], out: &Path) -> Output {
+    let mut a = vec!["sweep", "merge"];
+    a.extend(dirs.iter().map(|d| s(d)));
+    a.extend(["--out", s(out)]);
+    boomlab(&a)
 }
 
 fn ok(args: &[&str]) -> String {
@@ -259,14 +259,7 @@ fn merged_shards_equal_a_one_machine_run() {
     assert_same_tables(&one, &merged);
     // A shard short.
     assert_bad_input(
-        &boomlab(&[
-            "sweep",
-            "merge",
-            s(&shard(0)),
-            s(&shard(1)),
-            "--out",
-            s(&d.join("m2")),
-        ]),
+        &merge(&[&shard(0), &shard(1)], &d.join("m2")),
         &["4 of 12 cases are missing", "2, 5, 8, 11"],
     );
     // A case twice (a copy of shard 0), and shards cut with different counts.
@@ -277,27 +270,11 @@ fn merged_shards_equal_a_one_machine_run() {
         .unwrap()
         .success());
     assert_bad_input(
-        &boomlab(&[
-            "sweep",
-            "merge",
-            s(&shard(0)),
-            s(&shard(1)),
-            s(&shard(2)),
-            s(&copy),
-            "--out",
-            s(&d.join("m3")),
-        ]),
+        &merge(&[&shard(0), &shard(1), &shard(2), &copy], &d.join("m3")),
         &["case 0 is also in", "shard_0"],
     );
     assert_bad_input(
-        &boomlab(&[
-            "sweep",
-            "merge",
-            s(&shard(0)),
-            s(&one),
-            "--out",
-            s(&d.join("m3")),
-        ]),
+        &merge(&[&shard(0), &one], &d.join("m3")),
         &["different counts (1, 3)"],
     );
     // Another sweep (another seed) and another version.
@@ -306,15 +283,7 @@ fn merged_shards_equal_a_one_machine_run() {
     let other = d.join("other");
     ok(&["sweep", s(&g), "--shard", "2/3", "--out", s(&other)]);
     assert_bad_input(
-        &boomlab(&[
-            "sweep",
-            "merge",
-            s(&shard(0)),
-            s(&shard(1)),
-            s(&other),
-            "--out",
-            s(&d.join("m4")),
-        ]),
+        &merge(&[&shard(0), &shard(1), &other], &d.join("m4")),
         &["other", "another sweep", "fingerprint"],
     );
     let old = d.join("old");
@@ -325,15 +294,7 @@ fn merged_shards_equal_a_one_machine_run() {
     );
     std::fs::write(old.join("sweep.json"), manifest).unwrap();
     assert_bad_input(
-        &boomlab(&[
-            "sweep",
-            "merge",
-            s(&shard(0)),
-            s(&shard(1)),
-            s(&old),
-            "--out",
-            s(&d.join("m5")),
-        ]),
+        &merge(&[&shard(0), &shard(1), &old], &d.join("m5")),
         &["another boomlab version", "0.0.1"],
     );
 }

@@ -47,6 +47,15 @@ pub fn boomlab_bin() -> &'static Path {
     Path::new(env!("CARGO_BIN_EXE_boomlab"))
 }
 
+/// Runs the binary with `args` from the repository root.
+pub fn boomlab(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(boomlab_bin())
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("boomlab runs")
+}
+
 /// A command refused as bad input: exit code 2, one line on stderr naming each of `want`, no
 /// panic.
 pub fn assert_bad_input(o: &std::process::Output, want: &[&str]) {
