@@ -1,4 +1,6 @@
-//! Studies of many runs: [`sweep`] runs one experiment over parameter points and seeds. The
-//! layer above the experiments it runs.
+//! Studies of many runs: [`sweep`] runs one experiment over parameter points and seeds;
+//! [`claims`] measures the HIAB paper's claims on one machine (a sweep's `claims` experiment).
+//! The layer above the experiments it runs.
 
+pub mod claims;
 pub mod sweep;

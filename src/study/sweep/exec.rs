@@ -342,6 +342,10 @@ impl Worker<'_> {
                     .collect();
                 Ok((serde_json::Value::Object(map), None))
             }
+            Experiment::Claims => Ok((
+                to_json(&crate::study::claims::evaluate(&sets, case.seed)?),
+                None,
+            )),
             Experiment::Identify => {
                 sets.push(format!("seed={}", case.seed));
                 let rows = identify::identify(&sw.base, &sets, &Default::default())?;

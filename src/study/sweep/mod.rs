@@ -224,10 +224,11 @@ impl Sweep {
         }
         let sweep_dir = path.parent().unwrap_or(Path::new("."));
         let (base, base_name) = match (&t.scene, exp) {
-            (Some(_), Experiment::Compare) => {
-                return Err(bad(
-                    "field `sweep.scene`: compare runs its built-in scenes (vary them with parameters and set)".into(),
-                ))
+            (Some(_), Experiment::Compare | Experiment::Claims) => {
+                return Err(bad(format!(
+                    "field `sweep.scene`: {} runs its built-in scenes (vary them with parameters and set)",
+                    exp.name()
+                )))
             }
             (Some(s), _) => {
                 let p = sweep_dir.join(s);

@@ -21,6 +21,9 @@ pub enum Experiment {
     Identify,
     /// `boomlab tune`: the tuned gains by feedback source and joint.
     Tune,
+    /// The HIAB paper's claims on the machine (`study::claims`): Table I and admissibility,
+    /// then, for an admissible machine, its tuning and the claims with margins and at the edge.
+    Claims,
 }
 
 impl Experiment {
@@ -30,6 +33,7 @@ impl Experiment {
             Experiment::Compare => "compare",
             Experiment::Identify => "identify",
             Experiment::Tune => "tune",
+            Experiment::Claims => "claims",
         }
     }
 
@@ -37,7 +41,9 @@ impl Experiment {
     pub fn default_scene(self) -> &'static str {
         match self {
             Experiment::Run => crate::scene::DEFAULT_SCENE_NAME,
-            Experiment::Compare | Experiment::Tune => "hiab_path_p_encoder.toml",
+            Experiment::Compare | Experiment::Tune | Experiment::Claims => {
+                "hiab_path_p_encoder.toml"
+            }
             Experiment::Identify => "hiab_valve_steps.toml",
         }
     }
