@@ -115,6 +115,23 @@ fn jobs_one_and_two_give_identical_tables() {
     assert_eq!(rows[4][3], "15000000.0");
     assert_eq!(rows[4][4], "1.0");
     assert!(rows[1..].iter().all(|r| r[9] == "ok"), "{results}");
+    // A reader that stops early ends the listing quietly (no panic on the broken pipe): 18,000
+    // cases list well past a pipe's buffer.
+    let big = d.join("big");
+    std::fs::create_dir_all(&big).unwrap();
+    let f_big = small_sweep(&big, 3000, "");
+    let piped = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "'{}' sweep '{}' --dry-run | head -n 1",
+            common::boomlab_bin().display(),
+            f.display()
+        ))
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&piped.stderr);
+    assert!(!e.contains("panicked") && !e.contains("Broken pipe"), "{e}");
+    assert_eq!(String::from_utf8_lossy(&piped.stdout).lines().count(), 1);
     // The dry run lists the same case numbers and seeds.
     let listing = ok(&["sweep", s(&f), "--dry-run"]);
     let line17 = listing.lines().find(|l| l.starts_with("17\t")).unwrap();

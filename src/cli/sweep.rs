@@ -155,7 +155,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         return emit(&sweep, &file, &out, &a);
     }
     if a.dry_run {
-        dry_run(&sweep, shard);
+        dry_run(&sweep, shard)?;
         return Ok(ExitCode::SUCCESS);
     }
     let jobs = a
@@ -230,34 +230,46 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn dry_run(sweep: &Sweep, shard: Option<Shard>) {
+/// The case list on stdout; a reader that stops early (`| head`) ends it quietly.
+fn dry_run(sweep: &Sweep, shard: Option<Shard>) -> Result<(), Error> {
+    use std::io::Write;
     let t = &sweep.file.sweep;
     let ids = sweep.ids(shard);
-    println!(
-        "sweep `{}`: {} on {}, {} points x {} seeds = {} cases{}",
-        t.name,
-        t.experiment.name(),
-        sweep.base_name,
-        sweep.design.n_points(),
-        t.seeds_per_point,
-        sweep.n_cases(),
-        shard.map_or(String::new(), |s| format!(
-            "; shard {}/{}: {} cases",
-            s.index,
-            s.count,
-            ids.len()
-        ))
-    );
-    println!("id\tpoint\tseed\tparameters");
-    for id in ids {
-        let c = sweep.case(id);
-        println!(
-            "{}\t{}\t{}\t{}",
-            c.id,
-            c.point,
-            c.seed,
-            sweep.describe(&c.values)
-        );
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    let mut write = || -> std::io::Result<()> {
+        writeln!(
+            out,
+            "sweep `{}`: {} on {}, {} points x {} seeds = {} cases{}",
+            t.name,
+            t.experiment.name(),
+            sweep.base_name,
+            sweep.design.n_points(),
+            t.seeds_per_point,
+            sweep.n_cases(),
+            shard.map_or(String::new(), |s| format!(
+                "; shard {}/{}: {} cases",
+                s.index,
+                s.count,
+                ids.len()
+            ))
+        )?;
+        writeln!(out, "id\tpoint\tseed\tparameters")?;
+        for &id in &ids {
+            let c = sweep.case(id);
+            writeln!(
+                out,
+                "{}\t{}\t{}\t{}",
+                c.id,
+                c.point,
+                c.seed,
+                sweep.describe(&c.values)
+            )?;
+        }
+        out.flush()
+    };
+    match write() {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Error::io("stdout", e)),
+        _ => Ok(()),
     }
 }
 
