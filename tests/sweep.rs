@@ -484,6 +484,7 @@ fn the_shipped_sweeps_run_reduced_and_plot() {
         names,
         [
             "compare_20_seeds.toml",
+            "hiab_claims.toml",
             "p_limit_supply_payload.toml",
             "sfc_envelope.toml"
         ]
@@ -492,6 +493,22 @@ fn the_shipped_sweeps_run_reduced_and_plot() {
         let out = d.join(n.trim_end_matches(".toml"));
         let msg = ok(&["sweep", s(&dir.join(n)), "--reduced", "--out", s(&out)]);
         assert!(msg.contains("0 failed"), "{n}: {msg}");
+    }
+    // The claims study: an admissible machine (Table I within tolerance) is tuned and has its
+    // claims measured, an inadmissible one is identified only.
+    let mut rd = csv::Reader::from_path(d.join("hiab_claims/results.csv")).unwrap();
+    let head = rd.headers().unwrap().clone();
+    let at = |n: &str| head.iter().position(|h| h == n).unwrap();
+    let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        let admissible = &r[at("admissible")] == "true";
+        assert_eq!(admissible, !r[at("p_kp_limit_min")].is_empty(), "{r:?}");
+        assert_eq!(
+            admissible,
+            !r[at("margins.c1_sfc_cut_mems")].is_empty(),
+            "{r:?}"
+        );
     }
     let svg = |args: &[&str], file: &str, want: &[&str]| {
         let out = d.join(file);

@@ -180,7 +180,7 @@ pub fn run(
 /// give an empty column after the whole sweep).
 fn check_metrics(sweep: &Sweep, rec: &CaseRecord) -> Result<()> {
     for (i, m) in sweep.file.sweep.metrics.iter().enumerate() {
-        if !rec.metrics.iter().any(|(k, _, _)| *k == i) {
+        if !rec.metrics.iter().any(|(k, _, _)| *k == i) && !reaches_null(&rec.result, m) {
             let fields: Vec<String> = rec
                 .result
                 .as_object()
@@ -200,6 +200,22 @@ fn check_metrics(sweep: &Sweep, rec: &CaseRecord) -> Result<()> {
     Ok(())
 }
 
+/// Whether a dotted path runs into a null before its end (a field this case left empty, as an
+/// inadmissible machine leaves its claims: not a typo).
+fn reaches_null(result: &serde_json::Value, path: &str) -> bool {
+    let mut v = result;
+    for part in path.split('.') {
+        if v.is_null() {
+            return true;
+        }
+        match v.get(part) {
+            Some(c) => v = c,
+            None => return false,
+        }
+    }
+    false
+}
+
 /// The values of a dotted metric path in a result, `*` matching every key of a table (or
 /// every index of a list): (column name, value) in the result's order. Tables and lists are
 /// not values (a path must end at a number, string, boolean or null).
@@ -216,6 +232,16 @@ pub fn extract(result: &serde_json::Value, path: &str) -> Vec<(String, serde_jso
             }
             return;
         };
+        // A null part-way (e.g. an inadmissible machine's claims): the column is there, empty,
+        // when the rest of the path names it without a `*`.
+        if v.is_null() {
+            if !parts.contains(&"*") {
+                let mut full = name.clone();
+                full.extend(parts.iter().map(|p| p.to_string()));
+                out.push((full.join("."), serde_json::Value::Null));
+            }
+            return;
+        }
         let mut step = |key: String, child: &serde_json::Value| {
             name.push(key);
             go(child, rest, name, out);
