@@ -125,7 +125,7 @@ fn jobs_one_and_two_give_identical_tables() {
         .arg(format!(
             "'{}' sweep '{}' --dry-run | head -n 1",
             common::boomlab_bin().display(),
-            f.display()
+            f_big.display()
         ))
         .output()
         .unwrap();

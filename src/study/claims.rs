@@ -44,7 +44,9 @@ pub struct Admissibility {
     pub reasons: Vec<String>,
 }
 
-/// Checks identified figures against Table I's tolerances.
+/// Checks identified figures against Table I's tolerances (a NaN figure fails: the tests are
+/// written as "not within", which NaN is).
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn admissible(table_i: &BTreeMap<String, JointFigures>) -> (bool, Vec<String>) {
     let mut reasons = Vec::new();
     for (joint, w, _, k) in PAPER_TABLE_I {
