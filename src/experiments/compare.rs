@@ -13,12 +13,11 @@ use crate::control::presets::{tuned_gains, GainPreset, FEEDBACK_SOURCES};
 use crate::error::{Error, Result};
 use crate::estimation::EstimatorKind;
 use crate::experiments::toolkit::outputs::{summarize, write_outputs};
-use crate::experiments::toolkit::path::{gain_map, path_run, PathConfig, PathRun};
+use crate::experiments::toolkit::path::{gain_map, path_run, u_rate_rms, PathConfig, PathRun};
 use crate::experiments::toolkit::table_i;
-use crate::numerics::chatter::chatter;
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
-use crate::telemetry::{Channel, CylinderSignal, Summary};
+use crate::telemetry::Summary;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct CompareRow {
@@ -202,21 +201,11 @@ pub fn compare(
                 sim,
                 stable,
                 saturated_fraction,
+                chatter_max: u_chatter,
                 ..
             } = run;
             let g = sim.joint_gains().unwrap_or_default();
             let (e_max, e_rms) = Summary::e_c_from(&rec);
-            let rate = sim.scene().rates.control_hz;
-            let dt = 1.0 / rate;
-            let (mut sum, mut n, mut u_chatter) = (0.0, 0usize, 0.0f64);
-            for a in sim.actuators() {
-                let u = rec.series(Channel::Cylinder(a.joint, CylinderSignal::Command));
-                u_chatter = u_chatter.max(chatter(&u, rate));
-                for w in u.windows(2) {
-                    sum += ((w[1] - w[0]) / dt).powi(2);
-                    n += 1;
-                }
-            }
             let predicted_damping = g
                 .iter()
                 .zip(table_i)
@@ -233,7 +222,7 @@ pub fn compare(
                 stable,
                 e_c_max_m: e_max.unwrap_or(f64::NAN),
                 e_c_rms_m: e_rms.unwrap_or(f64::NAN),
-                u_rate_rms: (sum / n.max(1) as f64).sqrt(),
+                u_rate_rms: u_rate_rms(&sim, &rec),
                 u_chatter,
                 saturated_fraction,
                 predicted_damping,
@@ -244,6 +233,20 @@ pub fn compare(
     Ok(rows)
 }
 
+/// Table I (lift, tilt) identified on the built-in valve-step scene, as `compare` uses it for
+/// the damping column and the Ka margins.
+pub fn identified_table_i() -> Result<Vec<JointFigures>> {
+    let ids = table_i::identify(
+        &SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
+        &[],
+        &Default::default(),
+    )?;
+    Ok(["lift", "tilt"]
+        .iter()
+        .filter_map(|j| ids.get(*j).map(|i| i.figures.clone()))
+        .collect())
+}
+
 /// `boomlab compare`: Table I identified on the built-in valve-step scene (for the damping
 /// column and the Ka margins), then the four runs; with `out`, also `out/compare.json`.
 pub fn compare_experiment(
@@ -252,15 +255,7 @@ pub fn compare_experiment(
     base_sets: &[String],
     seed: Option<u64>,
 ) -> Result<CompareReport> {
-    let ids = table_i::identify(
-        &SceneSource::builtin("hiab_valve_steps.toml").expect("built in"),
-        &[],
-        &Default::default(),
-    )?;
-    let table_i: Vec<JointFigures> = ["lift", "tilt"]
-        .iter()
-        .filter_map(|j| ids.get(*j).map(|i| i.figures.clone()))
-        .collect();
+    let table_i = identified_table_i()?;
     let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
     let rows = compare(&src, gains, &table_i, out, base_sets, seed)?;
     let report = CompareReport {

@@ -22,11 +22,10 @@ use crate::control::presets::TunedGains;
 use crate::error::Result;
 use crate::estimation::EstimatorKind;
 use crate::experiments::toolkit::outputs::summarize;
-use crate::experiments::toolkit::path::{gain_map, path_run, PathConfig};
+use crate::experiments::toolkit::path::{gain_map, path_run, u_rate_rms, PathConfig};
 use crate::experiments::toolkit::table_i;
 use crate::experiments::tune;
 use crate::scene::{self, SceneSource};
-use crate::telemetry::{Channel, CylinderSignal};
 
 /// Table I's tolerances for an admissible machine.
 pub const OMEGA_TOL: f64 = 0.10;
@@ -54,28 +53,24 @@ pub fn admissible(table_i: &BTreeMap<String, JointFigures>) -> (bool, Vec<String
             reasons.push(format!("{joint}: not identified"));
             continue;
         };
-        let dw = f.omega_n_rad_s / w - 1.0;
-        if !(dw.abs() <= OMEGA_TOL) {
-            reasons.push(format!(
-                "{joint}: omega_n {:.2} rad/s is {:+.0} % from Table I's {w}",
-                f.omega_n_rad_s,
-                100.0 * dw
-            ));
-        }
+        // A figure more than `tol` (relative) from Table I's `want`, as a reason.
+        let off = |name: &str, got: f64, want: f64, tol: f64, decimals: usize| {
+            let d = got / want - 1.0;
+            (!(d.abs() <= tol)).then(|| {
+                format!(
+                    "{joint}: {name} {got:.decimals$} rad/s is {:+.0} % from Table I's {want}",
+                    100.0 * d
+                )
+            })
+        };
+        reasons.extend(off("omega_n", f.omega_n_rad_s, w, OMEGA_TOL, 2));
         if !(DELTA_RANGE.0..=DELTA_RANGE.1).contains(&f.delta_n) {
             reasons.push(format!(
                 "{joint}: delta_n {:.3} is outside [{}, {}]",
                 f.delta_n, DELTA_RANGE.0, DELTA_RANGE.1
             ));
         }
-        let dk = f.k_qa_rad_s / k - 1.0;
-        if !(dk.abs() <= K_QA_TOL) {
-            reasons.push(format!(
-                "{joint}: K_qa {:.3} rad/s is {:+.0} % from Table I's {k}",
-                f.k_qa_rad_s,
-                100.0 * dk
-            ));
-        }
+        reasons.extend(off("K_qa", f.k_qa_rad_s, k, K_QA_TOL, 3));
     }
     (reasons.is_empty(), reasons)
 }
@@ -148,21 +143,6 @@ pub struct ClaimsResult {
     pub edge: Option<ClaimFigures>,
 }
 
-fn u_rate_rms(run: &crate::experiments::toolkit::path::PathRun) -> f64 {
-    let rate = run.sim.scene().rates.control_hz;
-    let (mut sum, mut n) = (0.0, 0usize);
-    for a in run.sim.actuators() {
-        let u = run
-            .rec
-            .series(Channel::Cylinder(a.joint, CylinderSignal::Command));
-        for w in u.windows(2) {
-            sum += ((w[1] - w[0]) * rate).powi(2);
-            n += 1;
-        }
-    }
-    (sum / n.max(1) as f64).sqrt()
-}
-
 /// The four path runs with the gains `pick` takes from the tuning, and the claims on them.
 fn figures(sets: &[String], seed: u64, tuned: &TunedGains, edge: bool) -> Result<ClaimFigures> {
     let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
@@ -220,7 +200,7 @@ fn figures(sets: &[String], seed: u64, tuned: &TunedGains, edge: bool) -> Result
                     e_c_max_m: summary.e_c_max_m.unwrap_or(f64::NAN),
                     e_c_rms_m: summary.e_c_rms_m.unwrap_or(f64::NAN),
                     stable: run.stable,
-                    u_rate_rms: u_rate_rms(&run),
+                    u_rate_rms: u_rate_rms(&run.sim, &run.rec),
                     alpha,
                 },
             );

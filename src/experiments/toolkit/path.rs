@@ -35,6 +35,8 @@ pub struct PathRun {
     pub stable: bool,
     /// Fraction of ticks with a saturated command.
     pub saturated_fraction: f64,
+    /// The largest valve-command [`chatter`] of the actuated joints.
+    pub chatter_max: f64,
 }
 
 /// A closed-loop configuration of a path scene: the controller, its gain preset, the one
@@ -125,6 +127,20 @@ pub fn stability(sim: &Sim, rec: &Recording, result: &Result<()>) -> Stability {
     }
 }
 
+/// RMS of the valve-command rate over the actuated joints of a run (1/s).
+pub fn u_rate_rms(sim: &Sim, rec: &Recording) -> f64 {
+    let dt = 1.0 / sim.scene().rates.control_hz;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for a in sim.actuators() {
+        let u = rec.series(Channel::Cylinder(a.joint, CylinderSignal::Command));
+        for w in u.windows(2) {
+            sum += ((w[1] - w[0]) / dt).powi(2);
+            n += 1;
+        }
+    }
+    (sum / n.max(1) as f64).sqrt()
+}
+
 /// Runs a path scene (see [`PathRun`]).
 pub fn path_run(sc: &Scene, model: &MachineModel) -> Result<PathRun> {
     let mut sim = Sim::new(sc, model.clone())?;
@@ -133,13 +149,13 @@ pub fn path_run(sc: &Scene, model: &MachineModel) -> Result<PathRun> {
     let result = sim.run(&mut rec);
     let wall_s = start.elapsed().as_secs_f64();
     let st = stability(&sim, &rec, &result);
-    let (stable, frac) = (st.stable, st.saturated_fraction);
     Ok(PathRun {
         rec,
         sim,
         result,
         wall_s,
-        stable,
-        saturated_fraction: frac,
+        stable: st.stable,
+        saturated_fraction: st.saturated_fraction,
+        chatter_max: st.chatter_max,
     })
 }

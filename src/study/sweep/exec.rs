@@ -12,7 +12,6 @@ use super::{Case, Experiment, Shard, Sweep};
 use crate::control::joint_model::JointFigures;
 use crate::error::{Error, Result};
 use crate::experiments::toolkit::outputs::{check_row_memory, summarize};
-use crate::experiments::toolkit::table_i;
 use crate::experiments::{compare, identify, run, tune};
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
@@ -126,7 +125,6 @@ pub fn run(
                 let mut worker = Worker {
                     sweep,
                     sim: None,
-                    sim_s: None,
                     table_i: &table_i,
                 };
                 loop {
@@ -281,8 +279,6 @@ struct Worker<'a> {
     sweep: &'a Sweep,
     /// `run`: the last case's point and simulation (reset for the next seed of that point).
     sim: Option<(usize, Sim)>,
-    /// `run`: the last case's time inside the simulation.
-    sim_s: Option<f64>,
     /// `compare`: Table I identified once for the whole sweep (it does not depend on the
     /// cases: the built-in valve-step scene without the parameters).
     table_i: &'a OnceLock<std::result::Result<Vec<JointFigures>, String>>,
@@ -291,13 +287,16 @@ struct Worker<'a> {
 impl Worker<'_> {
     fn run_case(&mut self, case: &Case, dir: &Path, keep: Keep) -> CaseRecord {
         let start = Instant::now();
-        self.sim_s = None;
         let outcome = self.experiment(case, dir, keep);
         let wall_s = start.elapsed().as_secs_f64();
-        let (status, error, result) = match outcome {
-            Ok((result, None)) => ("ok", None, result),
-            Ok((result, Some(e))) => ("failed", Some(e), result),
-            Err(e) => ("failed", Some(e.to_string()), serde_json::Value::Null),
+        let (status, error, result, sim_s) = match outcome {
+            Ok(o) => (
+                if o.error.is_none() { "ok" } else { "failed" },
+                o.error,
+                o.result,
+                o.sim_s,
+            ),
+            Err(e) => ("failed", Some(e.to_string()), serde_json::Value::Null, None),
         };
         let metrics = self
             .sweep
@@ -324,20 +323,14 @@ impl Worker<'_> {
             status: status.into(),
             error,
             wall_s,
-            sim_s: self.sim_s,
+            sim_s,
             metrics,
             result,
         }
     }
 
-    /// The case's result and, for a run that stopped, its error (the result is then what it
-    /// computed).
-    fn experiment(
-        &mut self,
-        case: &Case,
-        dir: &Path,
-        keep: Keep,
-    ) -> Result<(serde_json::Value, Option<String>)> {
+    /// The case's experiment.
+    fn experiment(&mut self, case: &Case, dir: &Path, keep: Keep) -> Result<CaseOutput> {
         let sw = self.sweep;
         let t = &sw.file.sweep;
         let mut sets = sw.point_sets(&case.values);
@@ -346,17 +339,7 @@ impl Worker<'_> {
             Experiment::Compare => {
                 let figures = self
                     .table_i
-                    .get_or_init(|| {
-                        let src = SceneSource::builtin("hiab_valve_steps.toml").expect("built in");
-                        table_i::identify(&src, &[], &Default::default())
-                            .map(|ids| {
-                                ["lift", "tilt"]
-                                    .iter()
-                                    .filter_map(|j| ids.get(*j).map(|i| i.figures.clone()))
-                                    .collect()
-                            })
-                            .map_err(|e| e.to_string())
-                    })
+                    .get_or_init(|| compare::identified_table_i().map_err(|e| e.to_string()))
                     .clone()
                     .map_err(|e| Error::experiment("compare", format!("Table I: {e}")))?;
                 let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
@@ -366,16 +349,15 @@ impl Worker<'_> {
                     .iter()
                     .map(|r| (format!("{}_{}", r.controller, r.feedback), to_json(r)))
                     .collect();
-                Ok((serde_json::Value::Object(map), None))
+                Ok(CaseOutput::of(serde_json::Value::Object(map)))
             }
-            Experiment::Claims => Ok((
-                to_json(&crate::study::claims::evaluate(&sets, case.seed)?),
-                None,
-            )),
+            Experiment::Claims => Ok(CaseOutput::of(to_json(&crate::study::claims::evaluate(
+                &sets, case.seed,
+            )?))),
             Experiment::Identify => {
                 sets.push(format!("seed={}", case.seed));
                 let rows = identify::identify(&sw.base, &sets, &Default::default())?;
-                Ok((to_json(&identify::figures_json(&rows)), None))
+                Ok(CaseOutput::of(to_json(&identify::figures_json(&rows))))
             }
             Experiment::Tune => {
                 sets.push(format!("seed={}", case.seed));
@@ -395,20 +377,14 @@ impl Worker<'_> {
                         }
                     }
                 }
-                Ok((v, None))
+                Ok(CaseOutput::of(v))
             }
         }
     }
 
     /// `run`: the case's simulation (the worker's, reset to the case's seed, when it ran this
     /// point last), its summary and, with `keep`, its files.
-    fn run(
-        &mut self,
-        case: &Case,
-        sets: &[String],
-        dir: &Path,
-        keep: Keep,
-    ) -> Result<(serde_json::Value, Option<String>)> {
+    fn run(&mut self, case: &Case, sets: &[String], dir: &Path, keep: Keep) -> Result<CaseOutput> {
         let sw = self.sweep;
         let built = Instant::now();
         let reuse = matches!(&self.sim, Some((p, _)) if *p == case.point);
@@ -429,9 +405,7 @@ impl Worker<'_> {
             let mut rec = Recording::default();
             let start = Instant::now();
             let result = sim.run(&mut rec);
-            let run_s = start.elapsed().as_secs_f64();
-            self.sim_s = Some(build_s + run_s);
-            let summary = summarize(sim, &rec, &result, run_s);
+            let summary = summarize(sim, &rec, &result, start.elapsed().as_secs_f64());
             (summary, result.err().map(|e| e.to_string()))
         } else {
             let out = results::case_dir(dir, case.id);
@@ -441,14 +415,36 @@ impl Worker<'_> {
                 ..Default::default()
             };
             let o = run::run_loaded(sim, out, &record);
-            self.sim_s = Some(build_s + o.summary.wall_time_s);
             let mut errs: Vec<String> = o.error.iter().map(|e| e.to_string()).collect();
             errs.extend(o.write_errors);
             errs.extend(o.sink_errors);
             (o.summary, (!errs.is_empty()).then(|| errs.join("; ")))
         };
-        // The simulation has run: the next case of this point starts from a reset.
-        Ok((serde_json::to_value(&summary).expect("json"), error))
+        // The summary's wall time is the loop's (`Sim::run`); the next case of this point
+        // starts from a reset.
+        Ok(CaseOutput {
+            sim_s: Some(build_s + summary.wall_time_s),
+            result: to_json(&summary),
+            error,
+        })
+    }
+}
+
+/// What a case's experiment gave: its result, the error that stopped it (the result is then
+/// what it computed), and for `run` the time inside the simulation (build or reset, and run).
+struct CaseOutput {
+    result: serde_json::Value,
+    error: Option<String>,
+    sim_s: Option<f64>,
+}
+
+impl CaseOutput {
+    fn of(result: serde_json::Value) -> Self {
+        CaseOutput {
+            result,
+            error: None,
+            sim_s: None,
+        }
     }
 }
 

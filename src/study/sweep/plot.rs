@@ -182,10 +182,9 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
         Some(c) => c.iter().position(|v| v == s).map(|i| i as f64),
         None => number(s),
     };
-    let (xu, xf) = unit(xkey);
+    let (_, xf) = unit(xkey);
     let xf = if categories.is_some() { 1.0 } else { xf };
-    let (mu, mf) = unit(&o.metric);
-    let _ = (xu, mu);
+    let (_, mf) = unit(&o.metric);
     match &o.y {
         None => {
             // One series per combination of the other parameters.
@@ -347,8 +346,7 @@ pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
             let finite: Vec<f64> = cells.iter().filter_map(|c| c.2).collect();
             let vmin = finite.iter().copied().fold(f64::INFINITY, f64::min);
             let vmax = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let (yu, yf) = unit(ykey);
-            let _ = yu;
+            let (_, yf) = unit(ykey);
             let root = SVGBackend::new(&out, (1000, 650)).into_drawing_area();
             root.fill(&WHITE).map_err(|e| draw_err(&out, e))?;
             let (main, bar) = root.split_horizontally(880);

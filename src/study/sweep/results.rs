@@ -191,12 +191,7 @@ pub fn open_folder(dir: &Path, sweep: &Sweep, shard: Option<Shard>) -> Result<()
         }
         return Ok(());
     }
-    if dir.is_dir()
-        && std::fs::read_dir(dir)
-            .map_err(|e| Error::io(dir, e))?
-            .next()
-            .is_some()
-    {
+    if has_entries(dir)? {
         return Err(folder_err(
             dir,
             "is not empty and has no sweep.json (not a sweep's folder): use another --out".into(),
@@ -216,6 +211,17 @@ pub fn manifest_params(m: &serde_json::Value) -> Vec<String> {
                 .collect()
         })
         .unwrap_or_default()
+}
+
+/// Whether `dir` is a folder with anything in it.
+fn has_entries(dir: &Path) -> Result<bool> {
+    if !dir.is_dir() {
+        return Ok(false);
+    }
+    Ok(std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .next()
+        .is_some())
 }
 
 fn shard_text(v: &serde_json::Value) -> String {
@@ -567,13 +573,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
                 "holds the results of another sweep: use another --out".into(),
             ));
         }
-    } else if out.is_dir()
-        && !dirs.iter().any(|d| d.parent() == Some(out))
-        && std::fs::read_dir(out)
-            .map_err(|e| Error::io(out, e))?
-            .next()
-            .is_some()
-    {
+    } else if !dirs.iter().any(|d| d.parent() == Some(out)) && has_entries(out)? {
         // (The shards' parent folder, as `--emit slurm` lays them out, is welcome.)
         return Err(folder_err(
             out,
