@@ -62,6 +62,9 @@ enum Command {
     /// a cluster); `sweep merge` combines shards, `sweep plot` draws points.csv.
     #[command(allow_negative_numbers = true)]
     Sweep(cli::sweep::Args),
+    /// Studies built on sweeps: `study claims` (the HIAB paper's claims over the admissible
+    /// machines).
+    Study(cli::study::Args),
     /// Validate a scene, a sweep file or a URDF without running it.
     #[command(allow_negative_numbers = true)]
     Check(cli::check::Args),
@@ -84,6 +87,7 @@ fn main() -> ExitCode {
         Command::TuneZn(a) => cli::tune_zn::run(a),
         Command::Compare(a) => cli::compare::run(a),
         Command::Sweep(a) => cli::sweep::run(a),
+        Command::Study(a) => cli::study::run(a),
         Command::Check(a) => cli::check::run(a),
     };
     match result {

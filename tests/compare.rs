@@ -34,7 +34,15 @@ fn table_i() -> Vec<JointFigures> {
 #[test]
 fn tuned_gains_track_the_path_stably_and_alike_from_both_sources() {
     let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
-    let rows = compare(&src, GainPreset::Tuned, &table_i(), None, &[], None).unwrap();
+    let rows = compare(
+        &src,
+        GainPreset::Tuned,
+        &table_i(),
+        Default::default(),
+        &[],
+        None,
+    )
+    .unwrap();
     assert_eq!(rows.len(), 4);
     for r in &rows {
         assert!(

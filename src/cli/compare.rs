@@ -24,6 +24,11 @@ pub struct Args {
     /// DIR/<controller>_<feedback>/, and the table to DIR/compare.json.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Also write the paper's figures from the four runs to DIR: Fig. 5 (fed-back α̂,
+    /// encoder and MEMS), Fig. 7 (tip velocities), Fig. 8 (e_c), Figs. 9-10 (controller
+    /// outputs), each as SVG, PNG and the CSV of its plotted numbers.
+    #[arg(long, value_name = "DIR", conflicts_with = "envelope")]
+    pub figures: Option<PathBuf>,
     /// The seed of all four runs (default: the scene's, 1).
     #[arg(long, value_parser = clap::value_parser!(u64).range(..=i64::MAX as u64), conflicts_with = "envelope")]
     pub seed: Option<u64>,
@@ -57,7 +62,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let report = compare_experiment(gains, a.out.as_deref(), &sets, a.seed)?;
+    let report = compare_experiment(gains, a.out.as_deref(), a.figures.as_deref(), &sets, a.seed)?;
     let rows = &report.rows;
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));
@@ -111,6 +116,12 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
                 m.join(" / ")
             );
         }
+    }
+    if let Some(dir) = &a.figures {
+        println!(
+            "figures in {}: fig5_alpha, fig7_path_velocity, fig8_tracking_error, fig9_p_outputs, fig10_sfc_outputs (.svg, .png, .csv)",
+            dir.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

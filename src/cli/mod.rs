@@ -8,6 +8,7 @@ pub mod compare;
 pub mod freqresp;
 pub mod identify;
 pub mod run;
+pub mod study;
 pub mod sweep;
 pub mod sysid;
 pub mod tune;

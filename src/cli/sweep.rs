@@ -161,6 +161,22 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
     let jobs = a
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    Ok(match run_cases(&sweep, &out, jobs, keep, shard)? {
+        Some(code) => ExitCode::from(code),
+        None => ExitCode::SUCCESS,
+    })
+}
+
+/// Runs a loaded sweep's cases into `out` on `jobs` workers, with a progress bar on a
+/// terminal; SIGINT or SIGTERM stop taking cases (the tables of what finished are written)
+/// and the exit code (130 or 143) is returned. Prints the one-line result.
+pub fn run_cases(
+    sweep: &Sweep,
+    out: &Path,
+    jobs: usize,
+    keep: Keep,
+    shard: Option<Shard>,
+) -> Result<Option<u8>, Error> {
     // SIGINT or SIGTERM: take no new cases (a second one ends the process at once).
     let stop = Arc::new(AtomicBool::new(false));
     let term = Arc::new(AtomicBool::new(false));
@@ -198,12 +214,12 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         }
     };
     let opts = RunOptions {
-        out: out.clone(),
+        out: out.to_path_buf(),
         jobs,
         keep,
         shard,
     };
-    let result = exec::run(&sweep, &opts, &stop, &report);
+    let result = exec::run(sweep, &opts, &stop, &report);
     bar.finish_and_clear();
     let o = result?;
     let name = &sweep.file.sweep.name;
@@ -225,9 +241,9 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         } else {
             signal_hook::consts::SIGINT
         };
-        return Ok(ExitCode::from((128 + sig) as u8));
+        return Ok(Some((128 + sig) as u8));
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(None)
 }
 
 /// The case list on stdout; a reader that stops early (`| head`) ends it quietly.

@@ -16,6 +16,13 @@ pub struct JointFigures {
     pub k_qa_rad_s: f64,
 }
 
+/// Eq. (14): the closed-loop damping state feedback with Kv and Ka gives the single-mode
+/// model, (2δ_n + Ka K_qa ω_n) / (2 √(1 + Kv K_qa)).
+pub fn predicted_damping(t: &JointFigures, kv: f64, ka: f64) -> f64 {
+    (2.0 * t.delta_n + ka * t.k_qa_rad_s * t.omega_n_rad_s)
+        / (2.0 * (1.0 + kv * t.k_qa_rad_s).sqrt())
+}
+
 /// Eq. (12) × jω: valve input → joint acceleration of the single-mode model.
 pub fn model_response(freq_hz: f64, omega_n: f64, delta_n: f64, k_qa: f64) -> Complex<f64> {
     let w = 2.0 * std::f64::consts::PI * freq_hz;

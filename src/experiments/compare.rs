@@ -7,11 +7,12 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::control::joint::ControllerKind;
-use crate::control::joint_model::JointFigures;
+use crate::control::joint_model::{predicted_damping, JointFigures};
 use crate::control::margin::{ka_gain_margin, AccelChain, LoopParts};
 use crate::control::presets::{tuned_gains, GainPreset, FEEDBACK_SOURCES};
 use crate::error::{Error, Result};
 use crate::estimation::EstimatorKind;
+use crate::experiments::toolkit::figures::{paper_figures, FigureRun};
 use crate::experiments::toolkit::outputs::{summarize, write_outputs};
 use crate::experiments::toolkit::path::{gain_map, path_run, u_rate_rms, PathConfig, PathRun};
 use crate::experiments::toolkit::table_i;
@@ -135,16 +136,26 @@ fn feedback_kind(name: &str) -> Result<EstimatorKind> {
         })
 }
 
-/// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`).
-///
-/// With `out`, each run's `telemetry.csv`, `sensors.csv` and `summary.json` are written to
-/// `out/<controller>_<feedback>/`. `base_sets` apply to the scene before each configuration's
-/// own (controller, gains, feedback).
+/// What [`compare`] writes besides its rows.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CompareFiles<'a> {
+    /// Each run's `telemetry.csv`, `sensors.csv` and `summary.json` in
+    /// `<runs>/<controller>_<feedback>/`.
+    pub runs: Option<&'a Path>,
+    /// The paper's Figs. 5, 7, 8, 9 and 10 from the four runs ([`paper_figures`]).
+    pub figures: Option<&'a Path>,
+    /// The machine's name in the figures' titles.
+    pub machine: &'a str,
+}
+
+/// Runs the four configurations with the gain preset `gains` (`tuned` or `paper`), writing
+/// `files`. `base_sets` apply to the scene before each configuration's own (controller, gains,
+/// feedback).
 pub fn compare(
     source: &SceneSource,
     gains: GainPreset,
     table_i: &[JointFigures],
-    out: Option<&Path>,
+    files: CompareFiles,
     base_sets: &[String],
     seed: Option<u64>,
 ) -> Result<Vec<CompareRow>> {
@@ -174,6 +185,8 @@ pub fn compare(
         .map(|c| c.ka.clone())
         .unwrap_or_default();
     let mut rows = Vec::new();
+    let mut kept: Vec<(&str, &str, crate::telemetry::Recording)> = Vec::new();
+    let mut joints = Vec::new();
     for controller in [ControllerKind::P, ControllerKind::Sfc] {
         for feedback in [EstimatorKind::Encoder, EstimatorKind::Mems] {
             let cname = if controller == ControllerKind::P {
@@ -191,7 +204,7 @@ pub fn compare(
                 name: Some(format!("compare_{cname}_{fname}")),
             };
             let run = path_run(&cfg.apply(&base, &model)?, &model)?;
-            if let Some(dir) = out {
+            if let Some(dir) = files.runs {
                 let summary = summarize(&run.sim, &run.rec, &run.result, run.wall_s);
                 let dir = dir.join(format!("{cname}_{fname}"));
                 write_outputs(&dir, &run.rec, &summary)?;
@@ -206,13 +219,11 @@ pub fn compare(
             } = run;
             let g = sim.joint_gains().unwrap_or_default();
             let (e_max, e_rms) = Summary::e_c_from(&rec);
+            joints = actuated_joints(&sim);
             let predicted_damping = g
                 .iter()
                 .zip(table_i)
-                .map(|(g, t)| {
-                    (2.0 * t.delta_n + g.ka * t.k_qa_rad_s * t.omega_n_rad_s)
-                        / (2.0 * (1.0 + g.kv * t.k_qa_rad_s).sqrt())
-                })
+                .map(|(g, t)| predicted_damping(t, g.kv, g.ka))
                 .collect();
             rows.push(CompareRow {
                 controller: cname.into(),
@@ -228,9 +239,32 @@ pub fn compare(
                 predicted_damping,
                 ka_margin_linear: ka_margins(&sim, feedback, table_i),
             });
+            if files.figures.is_some() {
+                kept.push((cname, fname, rec));
+            }
         }
     }
+    if let Some(dir) = files.figures {
+        let runs: Vec<FigureRun> = kept
+            .iter()
+            .map(|(c, f, rec)| FigureRun {
+                controller: c,
+                feedback: f,
+                rec,
+            })
+            .collect();
+        paper_figures(&runs, &joints, dir, files.machine)?;
+    }
     Ok(rows)
+}
+
+/// The actuated joints of a simulation as (index, name).
+pub fn actuated_joints(sim: &Sim) -> Vec<(usize, String)> {
+    let joints = &sim.model().joints;
+    sim.actuators()
+        .iter()
+        .map(|a| (a.joint, joints[a.joint].name.clone()))
+        .collect()
 }
 
 /// Table I (lift, tilt) identified on the built-in valve-step scene, as `compare` uses it for
@@ -252,12 +286,22 @@ pub fn identified_table_i() -> Result<Vec<JointFigures>> {
 pub fn compare_experiment(
     gains: GainPreset,
     out: Option<&Path>,
+    figures: Option<&Path>,
     base_sets: &[String],
     seed: Option<u64>,
 ) -> Result<CompareReport> {
     let table_i = identified_table_i()?;
     let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
-    let rows = compare(&src, gains, &table_i, out, base_sets, seed)?;
+    let files = CompareFiles {
+        runs: out,
+        figures,
+        machine: if base_sets.is_empty() {
+            "default machine"
+        } else {
+            "default machine with --set overrides"
+        },
+    };
+    let rows = compare(&src, gains, &table_i, files, base_sets, seed)?;
     let report = CompareReport {
         gains: gains.name().into(),
         rows,

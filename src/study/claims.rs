@@ -11,21 +11,29 @@
 //!   (its residual after the lag is taken out is smaller, the lag reported beside it), and the
 //!   MEMS SFC valve command is calmer (smaller command-rate RMS).
 //! - P: the largest stable P gain reaches the paper's 5.75 on every joint.
+//! - The paper's own gains in both readings of their units (normalised command or volts),
+//!   with the paper's numbers each reading reproduces.
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
 use crate::control::joint::ControllerKind;
-use crate::control::joint_model::{JointFigures, PAPER_TABLE_I};
-use crate::control::presets::TunedGains;
+use crate::control::joint_model::{predicted_damping, JointFigures, PAPER_TABLE_I};
+use crate::control::presets::{paper_gains, TunedGains};
 use crate::error::Result;
 use crate::estimation::EstimatorKind;
+use crate::experiments::compare::actuated_joints;
+use crate::experiments::toolkit::figures::{paper_figures, FigureRun};
 use crate::experiments::toolkit::outputs::summarize;
-use crate::experiments::toolkit::path::{gain_map, path_run, u_rate_rms, PathConfig};
+use crate::experiments::toolkit::path::{
+    gain_map, path_run, u_rate_rms, PathConfig, CHATTER_LIMIT,
+};
 use crate::experiments::toolkit::table_i;
 use crate::experiments::tune;
 use crate::scene::{self, SceneSource};
+use crate::telemetry::Recording;
 
 /// Table I's tolerances for an admissible machine.
 pub const OMEGA_TOL: f64 = 0.10;
@@ -94,7 +102,15 @@ pub fn admissibility(sets: &[String]) -> Result<Admissibility> {
 pub struct ClaimRun {
     pub e_c_max_m: f64,
     pub e_c_rms_m: f64,
+    /// The path runs' stability test (no blow-up, no chatter, < 1 % saturated, at rest in the
+    /// last second).
     pub stable: bool,
+    /// The same without the rest: the loop neither oscillates nor saturates, however slowly it
+    /// settles (a P loop at a tenth of the paper's gain is still moving a second after the
+    /// path ends).
+    pub oscillation_free: bool,
+    pub settled: bool,
+    pub chatter_max: f64,
     /// RMS of the valve-command rate over the actuated joints (1/s).
     pub u_rate_rms: f64,
     /// Per joint: the fed-back α's RMS error, its lag and its residual once the lag is out.
@@ -125,51 +141,72 @@ pub struct ClaimFigures {
     /// the MEMS SFC command-rate RMS over the encoder's (C4 wants < 1).
     pub c4_alpha_residual_ratio: f64,
     pub c4_u_rate_ratio: f64,
+    /// The largest over joints of the MEMS α lag over the encoder's (reported beside C4's
+    /// residual: the lag is taken out of it).
+    pub c4_alpha_lag_ratio: f64,
     pub holds: BTreeMap<String, bool>,
 }
 
-/// A machine's claims: its admissibility and, when admissible, its tuning and the claims with
-/// margins and at the edge.
+/// The paper's own gains (P Kp 5.75, Table II) on the machine, read in one of the two units
+/// the paper leaves open: `scale` 1 (the controller output is the normalised valve command,
+/// ±1) or 0.1 (it is the DS1103's ±10 V output, so every gain is ten times the normalised
+/// one). Each `fits` entry is one of the paper's numbers that the reading reproduces.
 #[derive(Clone, Debug, Serialize)]
-pub struct ClaimsResult {
-    #[serde(flatten)]
-    pub machine: Admissibility,
-    /// The smallest over joints and feedback sources of the P stability limit (P holds at
-    /// ≥ 5.75).
-    pub p_kp_limit_min: Option<f64>,
-    pub p_reaches_paper: Option<bool>,
-    pub tuned: Option<TunedGains>,
-    pub margins: Option<ClaimFigures>,
-    pub edge: Option<ClaimFigures>,
+pub struct PaperReading {
+    pub scale: f64,
+    pub runs: BTreeMap<String, ClaimRun>,
+    pub c1_sfc_cut_encoder: f64,
+    pub c1_sfc_cut_mems: f64,
+    pub c2_mems_vs_encoder_p: f64,
+    pub c2_mems_vs_encoder_sfc: f64,
+    /// Eq. (14) with the machine's Table I and these gains, per joint, MEMS and encoder (the
+    /// paper: 0.64 / 0.39 and 0.34 / 0.24).
+    pub eq14_mems: Vec<f64>,
+    pub eq14_encoder: Vec<f64>,
+    /// - `p_stable`: P at the paper's Kp neither oscillates nor saturates with both feedback
+    ///   sources (the paper ran it);
+    /// - `p_largest_stable`: that Kp is within ±25 % of the machine's smallest P stability limit
+    ///   (the paper's "largest stable gain");
+    /// - `sfc_stable`: Table II neither oscillates nor saturates with both sources;
+    /// - `c1`: SFC cuts max e_c by ≥ 50 % with both sources;
+    /// - `c2`: MEMS and encoder within 25 % for P and for SFC;
+    /// - `eq14`: eq. (14) within 15 % of the paper's four damping ratios.
+    pub fits: BTreeMap<String, bool>,
+    /// How many of `fits` hold (of 6).
+    pub fit_count: usize,
 }
 
-/// The four path runs with the gains `pick` takes from the tuning, and the claims on them.
-fn figures(sets: &[String], seed: u64, tuned: &TunedGains, edge: bool) -> Result<ClaimFigures> {
+/// The gains of the two path controllers: (Kp, Ka) per joint for a controller and source.
+type GainFn<'a> =
+    dyn Fn(ControllerKind, EstimatorKind) -> (BTreeMap<String, f64>, BTreeMap<String, f64>) + 'a;
+
+/// The four path runs (P and SFC, encoder and MEMS feedback) with the gains `gains` gives.
+fn path_runs(sets: &[String], seed: u64, gains: &GainFn) -> Result<BTreeMap<String, ClaimRun>> {
+    Ok(path_runs_kept(sets, seed, gains, false)?.0)
+}
+
+/// Recordings kept by [`path_runs_kept`]: (controller, feedback, recording), and the actuated
+/// joints.
+type Kept = (
+    Vec<(&'static str, &'static str, Recording)>,
+    Vec<(usize, String)>,
+);
+
+/// [`path_runs`], keeping the recordings when `keep`.
+fn path_runs_kept(
+    sets: &[String],
+    seed: u64,
+    gains: &GainFn,
+    keep: bool,
+) -> Result<(BTreeMap<String, ClaimRun>, Kept)> {
+    let mut kept = (Vec::new(), Vec::new());
     let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
     let (base, model) = scene::load(&src, sets)?;
     let base = base.patched(&model, |s| s.seed = seed)?;
     let mut runs = BTreeMap::new();
     for controller in [ControllerKind::P, ControllerKind::Sfc] {
         for fb in [EstimatorKind::Encoder, EstimatorKind::Mems] {
-            let g = &tuned[fb.name()];
-            let (kp, ka) = match (controller, edge) {
-                (ControllerKind::Sfc, false) => (
-                    gain_map(g.iter().map(|(j, t)| (j, t.sfc_kp))),
-                    gain_map(g.iter().map(|(j, t)| (j, t.sfc_ka))),
-                ),
-                (ControllerKind::Sfc, true) => (
-                    gain_map(g.iter().map(|(j, t)| (j, t.sfc_kp_edge))),
-                    gain_map(g.iter().map(|(j, t)| (j, t.sfc_ka_ceiling))),
-                ),
-                (_, false) => (
-                    gain_map(g.iter().map(|(j, t)| (j, t.p_kp))),
-                    BTreeMap::new(),
-                ),
-                (_, true) => (
-                    gain_map(g.iter().map(|(j, t)| (j, t.p_kp_limit))),
-                    BTreeMap::new(),
-                ),
-            };
+            let (kp, ka) = gains(controller, fb);
             let cfg = PathConfig::custom(controller, fb, kp, ka);
             let run = path_run(&cfg.apply(&base, &model)?, &model)?;
             let summary = summarize(&run.sim, &run.rec, &run.result, run.wall_s);
@@ -194,23 +231,101 @@ fn figures(sets: &[String], seed: u64, tuned: &TunedGains, edge: bool) -> Result
             } else {
                 "sfc"
             };
+            let u_rate = u_rate_rms(&run.sim, &run.rec);
+            let oscillation_free = run.result.is_ok()
+                && run.chatter_max < CHATTER_LIMIT
+                && run.saturated_fraction < 0.01;
             runs.insert(
                 format!("{cname}_{}", fb.name()),
                 ClaimRun {
                     e_c_max_m: summary.e_c_max_m.unwrap_or(f64::NAN),
                     e_c_rms_m: summary.e_c_rms_m.unwrap_or(f64::NAN),
                     stable: run.stable,
-                    u_rate_rms: u_rate_rms(&run.sim, &run.rec),
+                    oscillation_free,
+                    settled: run.settled,
+                    chatter_max: run.chatter_max,
+                    u_rate_rms: u_rate,
                     alpha,
                 },
             );
+            if keep {
+                kept.1 = actuated_joints(&run.sim);
+                kept.0.push((cname, fb.name(), run.rec));
+            }
         }
     }
+    Ok((runs, kept))
+}
+
+/// The tuning's gains (`edge`: at the stability edge, else with its margins) for a controller
+/// and feedback source.
+fn tuned_gains_for(
+    tuned: &TunedGains,
+    edge: bool,
+    controller: ControllerKind,
+    fb: EstimatorKind,
+) -> (BTreeMap<String, f64>, BTreeMap<String, f64>) {
+    let g = &tuned[fb.name()];
+    match (controller, edge) {
+        (ControllerKind::Sfc, false) => (
+            gain_map(g.iter().map(|(j, t)| (j, t.sfc_kp))),
+            gain_map(g.iter().map(|(j, t)| (j, t.sfc_ka))),
+        ),
+        (ControllerKind::Sfc, true) => (
+            gain_map(g.iter().map(|(j, t)| (j, t.sfc_kp_edge))),
+            gain_map(g.iter().map(|(j, t)| (j, t.sfc_ka_ceiling))),
+        ),
+        (_, false) => (
+            gain_map(g.iter().map(|(j, t)| (j, t.p_kp))),
+            BTreeMap::new(),
+        ),
+        (_, true) => (
+            gain_map(g.iter().map(|(j, t)| (j, t.p_kp_limit))),
+            BTreeMap::new(),
+        ),
+    }
+}
+
+/// The paper's Figs. 5, 7–10 ([`paper_figures`]) of the machine `sets` make, run with its
+/// tuning `tuned` (with margins) and `seed`, in `dir`; `machine` names it in the titles.
+pub fn machine_figures(
+    sets: &[String],
+    seed: u64,
+    tuned: &TunedGains,
+    dir: &Path,
+    machine: &str,
+) -> Result<Vec<PathBuf>> {
+    let gains = |c, fb| tuned_gains_for(tuned, false, c, fb);
+    let (_, (recs, joints)) = path_runs_kept(sets, seed, &gains, true)?;
+    let runs: Vec<FigureRun> = recs
+        .iter()
+        .map(|(c, f, rec)| FigureRun {
+            controller: c,
+            feedback: f,
+            rec,
+        })
+        .collect();
+    paper_figures(&runs, &joints, dir, machine)
+}
+
+/// C1's and C2's ratios of four runs: the SFC cuts (encoder, MEMS) and the MEMS-over-encoder
+/// differences (P, SFC).
+fn cuts(runs: &BTreeMap<String, ClaimRun>) -> [f64; 4] {
     let e = |k: &str| runs[k].e_c_max_m;
-    let c1e = 1.0 - e("sfc_encoder") / e("p_encoder");
-    let c1m = 1.0 - e("sfc_mems") / e("p_mems");
-    let c2p = e("p_mems") / e("p_encoder") - 1.0;
-    let c2s = e("sfc_mems") / e("sfc_encoder") - 1.0;
+    [
+        1.0 - e("sfc_encoder") / e("p_encoder"),
+        1.0 - e("sfc_mems") / e("p_mems"),
+        e("p_mems") / e("p_encoder") - 1.0,
+        e("sfc_mems") / e("sfc_encoder") - 1.0,
+    ]
+}
+
+/// The claims on the four runs with the tuning's gains (`edge`: at the stability edge, else
+/// with its margins).
+fn figures(sets: &[String], seed: u64, tuned: &TunedGains, edge: bool) -> Result<ClaimFigures> {
+    let gains = |c, fb| tuned_gains_for(tuned, edge, c, fb);
+    let runs = path_runs(sets, seed, &gains)?;
+    let [c1e, c1m, c2p, c2s] = cuts(&runs);
     let ka = |fb: &str, j: &str| {
         let t = &tuned[fb][j];
         if edge {
@@ -224,16 +339,18 @@ fn figures(sets: &[String], seed: u64, tuned: &TunedGains, edge: bool) -> Result
         .iter()
         .map(|j| ka("mems", j) / ka("encoder", j))
         .fold(f64::INFINITY, f64::min);
-    let residual = |k: &str, j: &str| {
-        runs[k]
-            .alpha
-            .get(j)
-            .map_or(f64::NAN, |a| a.residual_rms_rad_s2)
+    // The largest over joints of the MEMS SFC run's α figure over the encoder's.
+    let ratio = |pick: fn(&AlphaQuality) -> f64| {
+        joints
+            .iter()
+            .map(|j| {
+                let of = |k: &str| runs[k].alpha.get(*j).map_or(f64::NAN, pick);
+                of("sfc_mems") / of("sfc_encoder")
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
     };
-    let c4a = joints
-        .iter()
-        .map(|j| residual("sfc_mems", j) / residual("sfc_encoder", j))
-        .fold(f64::NEG_INFINITY, f64::max);
+    let c4a = ratio(|a| a.residual_rms_rad_s2);
+    let c4l = ratio(|a| a.lag_s);
     let c4u = runs["sfc_mems"].u_rate_rms / runs["sfc_encoder"].u_rate_rms;
     let stable = runs.values().all(|r| r.stable);
     let holds = BTreeMap::from([
@@ -255,8 +372,116 @@ fn figures(sets: &[String], seed: u64, tuned: &TunedGains, edge: bool) -> Result
         c3_ka_ratio: c3,
         c4_alpha_residual_ratio: c4a,
         c4_u_rate_ratio: c4u,
+        c4_alpha_lag_ratio: c4l,
         holds,
     })
+}
+
+/// The paper's damping ratios from eq. (14) with Table I and Table II (Sect. III.A), per
+/// joint: MEMS, encoder.
+pub const PAPER_EQ14: ([f64; 2], [f64; 2]) = ([0.64, 0.39], [0.34, 0.24]);
+
+/// The paper's gains on the machine in the reading `scale` (see [`PaperReading`]).
+fn paper_reading(
+    sets: &[String],
+    seed: u64,
+    scale: f64,
+    p_limit_min: f64,
+    table_i: &BTreeMap<String, JointFigures>,
+) -> Result<PaperReading> {
+    let joints = ["lift", "tilt"];
+    let gains = |controller: ControllerKind, fb: EstimatorKind| {
+        let sfc = controller == ControllerKind::Sfc;
+        let mems = fb == EstimatorKind::Mems;
+        let g = |j: usize| paper_gains(sfc, j, mems);
+        let kp = joints
+            .iter()
+            .enumerate()
+            .map(|(j, n)| (n.to_string(), scale * g(j).kp));
+        let ka = joints
+            .iter()
+            .enumerate()
+            .map(|(j, n)| (n.to_string(), scale * g(j).ka));
+        (
+            kp.collect(),
+            if sfc { ka.collect() } else { BTreeMap::new() },
+        )
+    };
+    let runs = path_runs(sets, seed, &gains)?;
+    let [c1e, c1m, c2p, c2s] = cuts(&runs);
+    let eq14 = |mems: bool| -> Vec<f64> {
+        joints
+            .iter()
+            .enumerate()
+            .map(|(j, n)| {
+                let g = paper_gains(true, j, mems);
+                table_i.get(*n).map_or(f64::NAN, |t| {
+                    predicted_damping(t, scale * g.kv, scale * g.ka)
+                })
+            })
+            .collect()
+    };
+    let (eq14_mems, eq14_encoder) = (eq14(true), eq14(false));
+    let near = |got: &[f64], want: &[f64; 2]| {
+        got.iter()
+            .zip(want)
+            .all(|(g, w)| (g / w - 1.0).abs() <= 0.15)
+    };
+    let stable = |k: &str| runs[k].oscillation_free;
+    let p_stable = stable("p_encoder") && stable("p_mems");
+    let sfc_stable = stable("sfc_encoder") && stable("sfc_mems");
+    let fits = BTreeMap::from([
+        ("p_stable".to_string(), p_stable),
+        (
+            "p_largest_stable".to_string(),
+            (p_limit_min / (scale * PAPER_P_KP) - 1.0).abs() <= 0.25,
+        ),
+        ("sfc_stable".to_string(), sfc_stable),
+        (
+            "c1".to_string(),
+            p_stable && sfc_stable && c1e >= 0.5 && c1m >= 0.5,
+        ),
+        (
+            "c2".to_string(),
+            p_stable && sfc_stable && c2p.abs() <= 0.25 && c2s.abs() <= 0.25,
+        ),
+        (
+            "eq14".to_string(),
+            near(&eq14_mems, &PAPER_EQ14.0) && near(&eq14_encoder, &PAPER_EQ14.1),
+        ),
+    ]);
+    let fit_count = fits.values().filter(|&&b| b).count();
+    Ok(PaperReading {
+        scale,
+        runs,
+        c1_sfc_cut_encoder: c1e,
+        c1_sfc_cut_mems: c1m,
+        c2_mems_vs_encoder_p: c2p,
+        c2_mems_vs_encoder_sfc: c2s,
+        eq14_mems,
+        eq14_encoder,
+        fits,
+        fit_count,
+    })
+}
+
+/// A machine's claims: its admissibility and, when admissible, its tuning and the claims with
+/// margins and at the edge.
+#[derive(Clone, Debug, Serialize)]
+pub struct ClaimsResult {
+    #[serde(flatten)]
+    pub machine: Admissibility,
+    /// The smallest over joints and feedback sources of the P stability limit (P holds at
+    /// ≥ 5.75).
+    pub p_kp_limit_min: Option<f64>,
+    pub p_reaches_paper: Option<bool>,
+    pub tuned: Option<TunedGains>,
+    pub margins: Option<ClaimFigures>,
+    pub edge: Option<ClaimFigures>,
+    /// The paper's gains as normalised valve commands (`paper_v1`, scale 1) and as volts of a
+    /// ±10 V output (`paper_v10`, every gain ÷ 10).
+    pub paper_v1: Option<PaperReading>,
+    pub paper_v10: Option<PaperReading>,
 }
 
 /// The claims on the machine that `sets` make of the built-in scenes, with `seed` for the
@@ -271,6 +496,8 @@ pub fn evaluate(sets: &[String], seed: u64) -> Result<ClaimsResult> {
             tuned: None,
             margins: None,
             edge: None,
+            paper_v1: None,
+            paper_v10: None,
         });
     }
     let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
@@ -283,6 +510,8 @@ pub fn evaluate(sets: &[String], seed: u64) -> Result<ClaimsResult> {
         .fold(f64::INFINITY, f64::min);
     let margins = figures(sets, seed, &tuned, false)?;
     let edge = figures(sets, seed, &tuned, true)?;
+    let paper_v1 = paper_reading(sets, seed, 1.0, p_min, &machine.table_i)?;
+    let paper_v10 = paper_reading(sets, seed, 0.1, p_min, &machine.table_i)?;
     Ok(ClaimsResult {
         machine,
         p_kp_limit_min: Some(p_min),
@@ -290,5 +519,7 @@ pub fn evaluate(sets: &[String], seed: u64) -> Result<ClaimsResult> {
         tuned: Some(tuned),
         margins: Some(margins),
         edge: Some(edge),
+        paper_v1: Some(paper_v1),
+        paper_v10: Some(paper_v10),
     })
 }

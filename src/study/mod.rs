@@ -5,4 +5,5 @@
 
 pub mod analysis;
 pub mod claims;
+pub mod claims_study;
 pub mod sweep;

@@ -22,6 +22,7 @@
 //!   `sensors/<joint>/enc/...` in rad).
 
 mod convert;
+pub mod figure;
 mod scenery;
 mod series;
 mod sink;

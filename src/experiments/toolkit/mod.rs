@@ -1,6 +1,7 @@
 //! What several experiments share: open-loop runs, Table I, closed-loop path runs, draw-wire
-//! records, and a run's summary and files.
+//! records, a run's summary and files, and the paper's figures.
 
+pub mod figures;
 pub mod open_loop;
 pub mod outputs;
 pub mod path;

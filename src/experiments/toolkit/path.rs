@@ -37,6 +37,8 @@ pub struct PathRun {
     pub saturated_fraction: f64,
     /// The largest valve-command [`chatter`] of the actuated joints.
     pub chatter_max: f64,
+    /// At rest within 0.02 rad/s in the last second (a slow but stable loop may not be).
+    pub settled: bool,
 }
 
 /// A closed-loop configuration of a path scene: the controller, its gain preset, the one
@@ -103,6 +105,7 @@ pub struct Stability {
     pub chatter_max: f64,
     /// Fraction of ticks with a saturated command (over all valves).
     pub saturated_fraction: f64,
+    pub settled: bool,
 }
 
 /// [`Stability`] of a finished (or stopped) run.
@@ -124,6 +127,7 @@ pub fn stability(sim: &Sim, rec: &Recording, result: &Result<()>) -> Stability {
         stable: result.is_ok() && quiet && settled && frac < 0.01,
         chatter_max,
         saturated_fraction: frac,
+        settled,
     }
 }
 
@@ -157,5 +161,6 @@ pub fn path_run(sc: &Scene, model: &MachineModel) -> Result<PathRun> {
         stable: st.stable,
         saturated_fraction: st.saturated_fraction,
         chatter_max: st.chatter_max,
+        settled: st.settled,
     })
 }

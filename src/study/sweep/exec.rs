@@ -343,8 +343,14 @@ impl Worker<'_> {
                     .clone()
                     .map_err(|e| Error::experiment("compare", format!("Table I: {e}")))?;
                 let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
-                let rows =
-                    compare::compare(&src, sw.gains, &figures, None, &sets, Some(case.seed))?;
+                let rows = compare::compare(
+                    &src,
+                    sw.gains,
+                    &figures,
+                    Default::default(),
+                    &sets,
+                    Some(case.seed),
+                )?;
                 let map: serde_json::Map<String, serde_json::Value> = rows
                     .iter()
                     .map(|r| (format!("{}_{}", r.controller, r.feedback), to_json(r)))

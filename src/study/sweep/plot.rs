@@ -81,6 +81,7 @@ fn draw_err(path: &Path, e: impl std::fmt::Display) -> Error {
 
 /// Writes the figure; returns its path.
 pub fn plot(dir: &Path, o: &PlotOptions) -> Result<PathBuf> {
+    crate::viz::figure::register_fonts();
     let points = dir.join("points.csv");
     let m = super::results::read_manifest(dir)?;
     let params = super::results::manifest_params(&m);

@@ -1,0 +1,260 @@
+//! The HIAB paper's figures regenerated from four path runs (P and SFC, encoder and MEMS
+//! feedback): Fig. 5 (the fed-back α̂ after the GMA filter and dead zone, encoder and MEMS),
+//! Fig. 7 (the tip's Cartesian velocities, desired and measured), Fig. 8 (e_c), Figs. 9–10
+//! (the controllers' valve commands and the α̂ they were fed). Each is SVG, PNG and the CSV
+//! of its plotted numbers ([`crate::viz::figure`]).
+
+use std::path::{Path, PathBuf};
+
+use crate::error::Result;
+use crate::telemetry::{Channel, CylinderSignal, Quantity, Recording};
+use crate::viz::figure::{Figure, Mark, Panel, Series, COLORS, GREY};
+
+/// The true α behind the estimates.
+const LIGHT: RGB = plotters::style::RGBColor(200, 200, 200);
+
+/// One path run of the four.
+pub struct FigureRun<'a> {
+    /// `p` or `sfc`.
+    pub controller: &'a str,
+    /// `encoder` or `mems`.
+    pub feedback: &'a str,
+    pub rec: &'a Recording,
+}
+
+/// Every `DECIMATE`-th control tick is plotted (500 Hz → 100 Hz: the GMA-filtered signals
+/// have no content above 10 Hz, and the files stay small).
+pub const DECIMATE: usize = 5;
+
+fn every<T: Copy>(v: &[T]) -> Vec<T> {
+    v.iter().step_by(DECIMATE).copied().collect()
+}
+
+/// The central-difference rate of a sampled series (one-sided at the ends).
+fn rate(t: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            if b > a {
+                (x[b] - x[a]) / (t[b] - t[a])
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+fn source_color(feedback: &str) -> RGB {
+    if feedback == "mems" {
+        COLORS[0]
+    } else {
+        COLORS[1]
+    }
+}
+
+type RGB = plotters::style::RGBColor;
+
+fn source_mark(feedback: &str) -> Mark {
+    if feedback == "mems" {
+        Mark::Line
+    } else {
+        Mark::Dashed
+    }
+}
+
+fn label(feedback: &str) -> &'static str {
+    if feedback == "mems" {
+        "MEMS"
+    } else {
+        "encoder"
+    }
+}
+
+fn ctrl_label(controller: &str) -> &'static str {
+    if controller == "p" {
+        "P control"
+    } else {
+        "state feedback"
+    }
+}
+
+/// The four figures' files in `dir` (`fig5_alpha`, `fig7_path_velocity`,
+/// `fig8_tracking_error`, `fig9_p_outputs`, `fig10_sfc_outputs`, each `.svg`, `.png`,
+/// `.csv`); `machine` names the machine in the titles. `joints` are the actuated joints'
+/// (index, name).
+pub fn paper_figures(
+    runs: &[FigureRun],
+    joints: &[(usize, String)],
+    dir: &Path,
+    machine: &str,
+) -> Result<Vec<PathBuf>> {
+    let find = |c: &str, f: &str| runs.iter().find(|r| r.controller == c && r.feedback == f);
+    let t_of = |r: &FigureRun| r.rec.series(Channel::Time);
+    let mut files = Vec::new();
+    // Fig. 5: the fed-back α̂ of the SFC runs, per joint, with the true α of the MEMS run.
+    let mut panels = Vec::new();
+    for (j, name) in joints {
+        let mut p = Panel {
+            title: format!("{name}: the estimated α fed back (state feedback runs)"),
+            x_label: "time (s)".into(),
+            y_label: "α (rad/s²)".into(),
+            ..Default::default()
+        };
+        if let Some(r) = find("sfc", "mems") {
+            let t = t_of(r);
+            p.series
+                .push(Series::new("true α (MEMS run)", Mark::Line, LIGHT).xy(
+                    every(&t),
+                    every(&r.rec.series(Channel::Joint(*j, Quantity::Qdd))),
+                ));
+        }
+        for fb in ["encoder", "mems"] {
+            if let Some(r) = find("sfc", fb) {
+                let t = t_of(r);
+                p.series.push(
+                    Series::new(
+                        format!("{}: estimated α after GMA and dead zone", label(fb)),
+                        source_mark(fb),
+                        source_color(fb),
+                    )
+                    .xy(
+                        every(&t),
+                        every(&r.rec.series(Channel::FedBack(*j, Quantity::Qdd))),
+                    ),
+                );
+            }
+        }
+        panels.push(p);
+    }
+    let fig = Figure {
+        title: format!("Fig. 5: estimated angular acceleration, {machine}"),
+        panels,
+        columns: 1,
+        size: (1000, 700),
+    };
+    files.extend(fig.write(&dir.join("fig5_alpha"))?);
+    // Fig. 7: the tip's velocities, desired and measured, P (left) and SFC (right).
+    let mut panels = Vec::new();
+    for (axis, ch, ch_ref) in [
+        ("x", Channel::TipX, Channel::TipXRef),
+        ("y", Channel::TipY, Channel::TipYRef),
+    ] {
+        for c in ["p", "sfc"] {
+            let mut p = Panel {
+                title: format!("{}: tip {axis} velocity", ctrl_label(c)),
+                x_label: "time (s)".into(),
+                y_label: format!("d{axis}/dt (m/s)"),
+                ..Default::default()
+            };
+            if let Some(r) = find(c, "encoder").or_else(|| find(c, "mems")) {
+                let t = t_of(r);
+                p.series.push(
+                    Series::new("desired", Mark::Dashed, GREY)
+                        .xy(every(&t), every(&rate(&t, &r.rec.series(ch_ref)))),
+                );
+            }
+            for fb in ["encoder", "mems"] {
+                if let Some(r) = find(c, fb) {
+                    let t = t_of(r);
+                    p.series.push(
+                        Series::new(
+                            format!("{} feedback", label(fb)),
+                            Mark::Line,
+                            source_color(fb),
+                        )
+                        .xy(every(&t), every(&rate(&t, &r.rec.series(ch)))),
+                    );
+                }
+            }
+            panels.push(p);
+        }
+    }
+    let fig = Figure {
+        title: format!("Fig. 7: Cartesian path velocities, {machine}"),
+        panels,
+        columns: 2,
+        size: (1200, 800),
+    };
+    files.extend(fig.write(&dir.join("fig7_path_velocity"))?);
+    // Fig. 8: e_c.
+    let mut panels = Vec::new();
+    for c in ["p", "sfc"] {
+        let mut p = Panel {
+            title: format!("{}: tracking error e_c", ctrl_label(c)),
+            x_label: "time (s)".into(),
+            y_label: "e_c (m)".into(),
+            ..Default::default()
+        };
+        for fb in ["encoder", "mems"] {
+            if let Some(r) = find(c, fb) {
+                let t = t_of(r);
+                p.series.push(
+                    Series::new(
+                        format!("{} feedback", label(fb)),
+                        source_mark(fb),
+                        source_color(fb),
+                    )
+                    .xy(every(&t), every(&r.rec.series(Channel::TrackingError))),
+                );
+            }
+        }
+        panels.push(p);
+    }
+    let fig = Figure {
+        title: format!("Fig. 8: path tracking error, {machine}"),
+        panels,
+        columns: 1,
+        size: (1000, 700),
+    };
+    files.extend(fig.write(&dir.join("fig8_tracking_error"))?);
+    // Figs. 9 and 10: valve commands (top) and fed-back α̂ (bottom), encoder left, MEMS right.
+    for (c, stem, n) in [("p", "fig9_p_outputs", 9), ("sfc", "fig10_sfc_outputs", 10)] {
+        let mut top = Vec::new();
+        let mut bottom = Vec::new();
+        for fb in ["encoder", "mems"] {
+            let Some(r) = find(c, fb) else { continue };
+            let t = t_of(r);
+            let mut pu = Panel {
+                title: format!("{} feedback: controller outputs", label(fb)),
+                x_label: "time (s)".into(),
+                y_label: "valve command u (±1)".into(),
+                ..Default::default()
+            };
+            let mut pa = Panel {
+                title: format!("{} feedback: estimated α fed back", label(fb)),
+                x_label: "time (s)".into(),
+                y_label: "estimated α (rad/s²)".into(),
+                ..Default::default()
+            };
+            for (k, (j, name)) in joints.iter().enumerate() {
+                let color = COLORS[(k + 1) % COLORS.len()];
+                pu.series
+                    .push(Series::new(format!("u {name}"), Mark::Line, color).xy(
+                        every(&t),
+                        every(&r.rec.series(Channel::Cylinder(*j, CylinderSignal::Command))),
+                    ));
+                pa.series
+                    .push(Series::new(format!("α {name}"), Mark::Line, color).xy(
+                        every(&t),
+                        every(&r.rec.series(Channel::FedBack(*j, Quantity::Qdd))),
+                    ));
+            }
+            top.push(pu);
+            bottom.push(pa);
+        }
+        let columns = top.len().max(1);
+        top.extend(bottom);
+        let fig = Figure {
+            title: format!(
+                "Fig. {n}: {} outputs and the estimated α fed back, {machine}",
+                ctrl_label(c)
+            ),
+            panels: top,
+            columns,
+            size: (1200, 800),
+        };
+        files.extend(fig.write(&dir.join(stem))?);
+    }
+    Ok(files)
+}
