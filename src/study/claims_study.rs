@@ -250,6 +250,9 @@ pub struct Study {
     pub admissible: Share,
     /// Per gain set, per claim: the share of admissible machines on which it holds.
     pub shares: BTreeMap<String, BTreeMap<String, Share>>,
+    /// Per gain set, per claim: on how many admissible machines the seeds disagree (the claim
+    /// holds on some seeds and fails on others).
+    pub seeds_disagree: BTreeMap<String, BTreeMap<String, usize>>,
     /// Per claim (with the tuning's margins): the parameters by |ρ|, and for admissibility
     /// (`admissible`, over all machines).
     pub sensitivity: BTreeMap<String, Vec<Sensitivity>>,
@@ -639,6 +642,19 @@ pub fn analyse(sweep: &Sweep, dir: &Path) -> Result<Study> {
         }
         shares.insert(set.to_string(), s);
     }
+    let mut seeds_disagree = BTreeMap::new();
+    for set in GAIN_SETS {
+        let mut d = BTreeMap::new();
+        for c in CLAIMS {
+            let n = adm
+                .iter()
+                .filter_map(|m| m.claims[set].get(c.key))
+                .filter(|k| k.seed_share > 0.0 && k.seed_share < 1.0)
+                .count();
+            d.insert(c.key.to_string(), n);
+        }
+        seeds_disagree.insert(set.to_string(), d);
+    }
     let mut sensitivity = BTreeMap::new();
     for c in CLAIMS {
         let (xs, y): (Vec<&[f64]>, Vec<f64>) = adm
@@ -751,6 +767,7 @@ pub fn analyse(sweep: &Sweep, dir: &Path) -> Result<Study> {
         axes,
         admissible: Share::of(adm.len(), measured.len()),
         shares,
+        seeds_disagree,
         sensitivity,
         paper_units,
         paper_units_better: better,
