@@ -185,7 +185,7 @@ pub fn compare(
         .map(|c| c.ka.clone())
         .unwrap_or_default();
     let mut rows = Vec::new();
-    let mut kept: Vec<(&str, &str, crate::telemetry::Recording)> = Vec::new();
+    let mut kept: Vec<FigureRun> = Vec::new();
     let mut joints = Vec::new();
     for controller in [ControllerKind::P, ControllerKind::Sfc] {
         for feedback in [EstimatorKind::Encoder, EstimatorKind::Mems] {
@@ -245,15 +245,7 @@ pub fn compare(
         }
     }
     if let Some(dir) = files.figures {
-        let runs: Vec<FigureRun> = kept
-            .iter()
-            .map(|(c, f, rec)| FigureRun {
-                controller: c,
-                feedback: f,
-                rec,
-            })
-            .collect();
-        paper_figures(&runs, &joints, dir, files.machine)?;
+        paper_figures(&kept, &joints, dir, files.machine)?;
     }
     Ok(rows)
 }

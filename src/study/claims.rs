@@ -33,7 +33,6 @@ use crate::experiments::toolkit::path::{
 use crate::experiments::toolkit::table_i;
 use crate::experiments::tune;
 use crate::scene::{self, SceneSource};
-use crate::telemetry::Recording;
 
 /// Table I's tolerances for an admissible machine.
 pub const OMEGA_TOL: f64 = 0.10;
@@ -187,10 +186,7 @@ fn path_runs(sets: &[String], seed: u64, gains: &GainFn) -> Result<BTreeMap<Stri
 
 /// Recordings kept by [`path_runs_kept`]: (controller, feedback, recording), and the actuated
 /// joints.
-type Kept = (
-    Vec<(&'static str, &'static str, Recording)>,
-    Vec<(usize, String)>,
-);
+type Kept = (Vec<FigureRun>, Vec<(usize, String)>);
 
 /// [`path_runs`], keeping the recordings when `keep`.
 fn path_runs_kept(
@@ -296,15 +292,7 @@ pub fn machine_figures(
     machine: &str,
 ) -> Result<Vec<PathBuf>> {
     let gains = |c, fb| tuned_gains_for(tuned, false, c, fb);
-    let (_, (recs, joints)) = path_runs_kept(sets, seed, &gains, true)?;
-    let runs: Vec<FigureRun> = recs
-        .iter()
-        .map(|(c, f, rec)| FigureRun {
-            controller: c,
-            feedback: f,
-            rec,
-        })
-        .collect();
+    let (_, (runs, joints)) = path_runs_kept(sets, seed, &gains, true)?;
     paper_figures(&runs, &joints, dir, machine)
 }
 

@@ -8,19 +8,16 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Result;
 use crate::telemetry::{Channel, CylinderSignal, Quantity, Recording};
+use plotters::style::RGBColor;
+
 use crate::viz::figure::{Figure, Mark, Panel, Series, COLORS, GREY};
 
 /// The true α behind the estimates.
-const LIGHT: RGB = plotters::style::RGBColor(200, 200, 200);
+const LIGHT: RGBColor = RGBColor(200, 200, 200);
 
-/// One path run of the four.
-pub struct FigureRun<'a> {
-    /// `p` or `sfc`.
-    pub controller: &'a str,
-    /// `encoder` or `mems`.
-    pub feedback: &'a str,
-    pub rec: &'a Recording,
-}
+/// One path run of the four: controller (`p` or `sfc`), feedback source (`encoder` or
+/// `mems`) and its recording.
+pub type FigureRun = (&'static str, &'static str, Recording);
 
 /// Every `DECIMATE`-th control tick is plotted (500 Hz → 100 Hz: the GMA-filtered signals
 /// have no content above 10 Hz, and the files stay small).
@@ -45,7 +42,7 @@ fn rate(t: &[f64], x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn source_color(feedback: &str) -> RGB {
+fn source_color(feedback: &str) -> RGBColor {
     if feedback == "mems" {
         COLORS[0]
     } else {
@@ -53,14 +50,17 @@ fn source_color(feedback: &str) -> RGB {
     }
 }
 
-type RGB = plotters::style::RGBColor;
-
 fn source_mark(feedback: &str) -> Mark {
     if feedback == "mems" {
         Mark::Line
     } else {
         Mark::Dashed
     }
+}
+
+/// A feedback source's series (MEMS solid black, encoder dashed blue), decimated.
+fn source_series(name: String, feedback: &str, t: &[f64], y: &[f64]) -> Series {
+    Series::new(name, source_mark(feedback), source_color(feedback)).xy(every(t), every(y))
 }
 
 fn label(feedback: &str) -> &'static str {
@@ -79,6 +79,24 @@ fn ctrl_label(controller: &str) -> &'static str {
     }
 }
 
+/// Writes one figure of `panels` in `columns` columns as `dir/<stem>.{svg,png,csv}`.
+fn write(
+    dir: &Path,
+    stem: &str,
+    title: String,
+    panels: Vec<Panel>,
+    columns: usize,
+    size: (u32, u32),
+) -> Result<Vec<PathBuf>> {
+    Figure {
+        title,
+        panels,
+        columns,
+        size,
+    }
+    .write(&dir.join(stem))
+}
+
 /// The four figures' files in `dir` (`fig5_alpha`, `fig7_path_velocity`,
 /// `fig8_tracking_error`, `fig9_p_outputs`, `fig10_sfc_outputs`, each `.svg`, `.png`,
 /// `.csv`); `machine` names the machine in the titles. `joints` are the actuated joints'
@@ -89,8 +107,8 @@ pub fn paper_figures(
     dir: &Path,
     machine: &str,
 ) -> Result<Vec<PathBuf>> {
-    let find = |c: &str, f: &str| runs.iter().find(|r| r.controller == c && r.feedback == f);
-    let t_of = |r: &FigureRun| r.rec.series(Channel::Time);
+    let find = |c: &str, f: &str| runs.iter().find(|r| r.0 == c && r.1 == f).map(|r| &r.2);
+    let t_of = |r: &Recording| r.series(Channel::Time);
     let mut files = Vec::new();
     // Fig. 5: the fed-back α̂ of the SFC runs, per joint, with the true α of the MEMS run.
     let mut panels = Vec::new();
@@ -106,34 +124,30 @@ pub fn paper_figures(
             p.series
                 .push(Series::new("true α (MEMS run)", Mark::Line, LIGHT).xy(
                     every(&t),
-                    every(&r.rec.series(Channel::Joint(*j, Quantity::Qdd))),
+                    every(&r.series(Channel::Joint(*j, Quantity::Qdd))),
                 ));
         }
         for fb in ["encoder", "mems"] {
             if let Some(r) = find("sfc", fb) {
                 let t = t_of(r);
-                p.series.push(
-                    Series::new(
-                        format!("{}: estimated α after GMA and dead zone", label(fb)),
-                        source_mark(fb),
-                        source_color(fb),
-                    )
-                    .xy(
-                        every(&t),
-                        every(&r.rec.series(Channel::FedBack(*j, Quantity::Qdd))),
-                    ),
-                );
+                p.series.push(source_series(
+                    format!("{}: estimated α after GMA and dead zone", label(fb)),
+                    fb,
+                    &t,
+                    &r.series(Channel::FedBack(*j, Quantity::Qdd)),
+                ));
             }
         }
         panels.push(p);
     }
-    let fig = Figure {
-        title: format!("Fig. 5: estimated angular acceleration, {machine}"),
+    files.extend(write(
+        dir,
+        "fig5_alpha",
+        format!("Fig. 5: estimated angular acceleration, {machine}"),
         panels,
-        columns: 1,
-        size: (1000, 700),
-    };
-    files.extend(fig.write(&dir.join("fig5_alpha"))?);
+        1,
+        (1000, 700),
+    )?);
     // Fig. 7: the tip's velocities, desired and measured, P (left) and SFC (right).
     let mut panels = Vec::new();
     for (axis, ch, ch_ref) in [
@@ -151,7 +165,7 @@ pub fn paper_figures(
                 let t = t_of(r);
                 p.series.push(
                     Series::new("desired", Mark::Dashed, GREY)
-                        .xy(every(&t), every(&rate(&t, &r.rec.series(ch_ref)))),
+                        .xy(every(&t), every(&rate(&t, &r.series(ch_ref)))),
                 );
             }
             for fb in ["encoder", "mems"] {
@@ -163,20 +177,21 @@ pub fn paper_figures(
                             Mark::Line,
                             source_color(fb),
                         )
-                        .xy(every(&t), every(&rate(&t, &r.rec.series(ch)))),
+                        .xy(every(&t), every(&rate(&t, &r.series(ch)))),
                     );
                 }
             }
             panels.push(p);
         }
     }
-    let fig = Figure {
-        title: format!("Fig. 7: Cartesian path velocities, {machine}"),
+    files.extend(write(
+        dir,
+        "fig7_path_velocity",
+        format!("Fig. 7: Cartesian path velocities, {machine}"),
         panels,
-        columns: 2,
-        size: (1200, 800),
-    };
-    files.extend(fig.write(&dir.join("fig7_path_velocity"))?);
+        2,
+        (1200, 800),
+    )?);
     // Fig. 8: e_c.
     let mut panels = Vec::new();
     for c in ["p", "sfc"] {
@@ -189,25 +204,24 @@ pub fn paper_figures(
         for fb in ["encoder", "mems"] {
             if let Some(r) = find(c, fb) {
                 let t = t_of(r);
-                p.series.push(
-                    Series::new(
-                        format!("{} feedback", label(fb)),
-                        source_mark(fb),
-                        source_color(fb),
-                    )
-                    .xy(every(&t), every(&r.rec.series(Channel::TrackingError))),
-                );
+                p.series.push(source_series(
+                    format!("{} feedback", label(fb)),
+                    fb,
+                    &t,
+                    &r.series(Channel::TrackingError),
+                ));
             }
         }
         panels.push(p);
     }
-    let fig = Figure {
-        title: format!("Fig. 8: path tracking error, {machine}"),
+    files.extend(write(
+        dir,
+        "fig8_tracking_error",
+        format!("Fig. 8: path tracking error, {machine}"),
         panels,
-        columns: 1,
-        size: (1000, 700),
-    };
-    files.extend(fig.write(&dir.join("fig8_tracking_error"))?);
+        1,
+        (1000, 700),
+    )?);
     // Figs. 9 and 10: valve commands (top) and fed-back α̂ (bottom), encoder left, MEMS right.
     for (c, stem, n) in [("p", "fig9_p_outputs", 9), ("sfc", "fig10_sfc_outputs", 10)] {
         let mut top = Vec::new();
@@ -232,12 +246,12 @@ pub fn paper_figures(
                 pu.series
                     .push(Series::new(format!("u {name}"), Mark::Line, color).xy(
                         every(&t),
-                        every(&r.rec.series(Channel::Cylinder(*j, CylinderSignal::Command))),
+                        every(&r.series(Channel::Cylinder(*j, CylinderSignal::Command))),
                     ));
                 pa.series
                     .push(Series::new(format!("α {name}"), Mark::Line, color).xy(
                         every(&t),
-                        every(&r.rec.series(Channel::FedBack(*j, Quantity::Qdd))),
+                        every(&r.series(Channel::FedBack(*j, Quantity::Qdd))),
                     ));
             }
             top.push(pu);
@@ -245,16 +259,11 @@ pub fn paper_figures(
         }
         let columns = top.len().max(1);
         top.extend(bottom);
-        let fig = Figure {
-            title: format!(
-                "Fig. {n}: {} outputs and the estimated α fed back, {machine}",
-                ctrl_label(c)
-            ),
-            panels: top,
-            columns,
-            size: (1200, 800),
-        };
-        files.extend(fig.write(&dir.join(stem))?);
+        let title = format!(
+            "Fig. {n}: {} outputs and the estimated α fed back, {machine}",
+            ctrl_label(c)
+        );
+        files.extend(write(dir, stem, title, top, columns, (1200, 800))?);
     }
     Ok(files)
 }
