@@ -58,6 +58,10 @@ pub enum Error {
     #[error("{file}: {msg}")]
     Sweep { file: PathBuf, msg: String },
 
+    /// A run stopped by a signal (SIGINT 2, SIGTERM 15) at simulated time `t_s`.
+    #[error("t = {t_s:.4} s: interrupted by {}", signal_name(*.signal))]
+    Interrupted { t_s: f64, signal: i32 },
+
     /// Output files that could not be written (each message names its file).
     #[error("{}", .0.join("; "))]
     Outputs(Vec<String>),
@@ -208,7 +212,7 @@ impl Error {
     /// cannot be used) rather than a run that failed (exit code 1: a numerical blow-up, a
     /// full disk).
     pub fn is_bad_input(&self) -> bool {
-        !matches!(self, Error::Numerical { .. })
+        !matches!(self, Error::Numerical { .. } | Error::Interrupted { .. })
             && !matches!(self, Error::Io { source, .. } if source.kind() == std::io::ErrorKind::StorageFull)
     }
 
@@ -217,6 +221,15 @@ impl Error {
             path: path.into(),
             source,
         }
+    }
+}
+
+/// A signal's name (SIGINT, SIGTERM, else its number).
+pub fn signal_name(signal: i32) -> String {
+    match signal {
+        2 => "SIGINT".into(),
+        15 => "SIGTERM".into(),
+        n => format!("signal {n}"),
     }
 }
 

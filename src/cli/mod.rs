@@ -66,6 +66,31 @@ pub struct RecordArgs {
     pub common: JsonSets,
 }
 
+/// SIGINT and SIGTERM handlers for a command that stops cleanly: the first signal sets the
+/// returned flags (`stop` true, `signal` its number), a second one ends the process at once
+/// with exit 128 + its number.
+pub struct Stop {
+    pub stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    pub signal: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+}
+
+pub fn stop_on_signals() -> Result<Stop, Error> {
+    use std::sync::Arc;
+    let s = Stop {
+        stop: Arc::new(std::sync::atomic::AtomicBool::new(false)),
+        signal: Arc::new(std::sync::atomic::AtomicUsize::new(0)),
+    };
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&s.stop))
+            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&s.stop)))
+            .and_then(|_| {
+                signal_hook::flag::register_usize(sig, Arc::clone(&s.signal), sig as usize)
+            })
+            .map_err(|e| Error::io("signal handler", e))?;
+    }
+    Ok(s)
+}
+
 /// Pretty JSON on stdout.
 pub fn print_json(v: &impl serde::Serialize) {
     println!("{}", serde_json::to_string_pretty(v).expect("json"));

@@ -47,6 +47,9 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
         connect,
     } = args;
     let src = source(&scene)?;
+    // SIGINT or SIGTERM stop the loop at the next tick; the outputs are written as after any
+    // stop (a second signal ends the process at once).
+    let signals = super::stop_on_signals()?;
     let outcome = run_scene(
         &src,
         &RunOptions {
@@ -59,6 +62,7 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
                 connect,
             },
             no_record,
+            stop: Some(std::sync::Arc::clone(&signals.signal)),
         },
     )?;
     for e in &outcome.sink_errors {
@@ -117,6 +121,9 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
     }
     if let Some(e) = outcome.error {
         eprintln!("error: {e}");
+        if let Error::Interrupted { signal, .. } = e {
+            return Ok(ExitCode::from((128 + signal) as u8));
+        }
         return Ok(ExitCode::from(1));
     }
     if !outcome.sink_errors.is_empty() || !outcome.write_errors.is_empty() {

@@ -2,8 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::Ordering;
 
 use boomlab::study::sweep::exec::{self, Event, Keep, RunOptions};
 use boomlab::study::sweep::plot::{plot, PlotOptions};
@@ -178,16 +177,7 @@ pub fn run_cases(
     shard: Option<Shard>,
 ) -> Result<Option<u8>, Error> {
     // SIGINT or SIGTERM: take no new cases (a second one ends the process at once).
-    let stop = Arc::new(AtomicBool::new(false));
-    let term = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        let code = 128 + sig;
-        signal_hook::flag::register_conditional_shutdown(sig, code, Arc::clone(&stop))
-            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&stop)))
-            .map_err(|e| Error::io("signal handler", e))?;
-    }
-    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&term))
-        .map_err(|e| Error::io("signal handler", e))?;
+    let super::Stop { stop, signal } = super::stop_on_signals()?;
     let bar =
         indicatif::ProgressBar::with_draw_target(Some(0), indicatif::ProgressDrawTarget::stderr());
     bar.set_style(
@@ -236,10 +226,9 @@ pub fn run_cases(
         eprintln!(
             "interrupted: the tables hold the finished cases; run the same command again to finish"
         );
-        let sig = if term.load(Ordering::SeqCst) {
-            signal_hook::consts::SIGTERM
-        } else {
-            signal_hook::consts::SIGINT
+        let sig = match signal.load(Ordering::SeqCst) {
+            0 => signal_hook::consts::SIGINT as usize,
+            n => n,
         };
         return Ok(Some((128 + sig) as u8));
     }

@@ -55,7 +55,12 @@ pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: 
         } else {
             f64::INFINITY
         },
-        status: if result.is_ok() { "ok" } else { "error" }.into(),
+        status: match result {
+            Ok(()) => "ok",
+            Err(Error::Interrupted { .. }) => "interrupted",
+            Err(_) => "error",
+        }
+        .into(),
         error: result.as_ref().err().map(|e| e.to_string()),
         control_ticks: recording.rows.len(),
         physics_steps: sim.physics_steps(),

@@ -1,0 +1,76 @@
+//! Rule: SIGINT and SIGTERM stop a run at the next control tick and it still writes every
+//! output: telemetry.csv and sensors.csv parse with one row per tick reached, summary.json
+//! says `interrupted` at the simulated time of the last row, the recording exists; exit 130 for
+//! SIGINT and 143 for SIGTERM. (`.ci/run` also checks the interrupted `.rrd` with `rerun rrd
+//! verify`.)
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn interrupt(signal: &str, want_code: i32) {
+    let out = std::env::temp_dir().join(format!("boomlab_sig_{signal}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_boomlab"))
+        .args(["run", "--set", "duration_s=2000", "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Long enough to be inside the loop (the build and the equilibrium take well under this).
+    std::thread::sleep(Duration::from_millis(1500));
+    let status = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let t0 = Instant::now();
+    let o = loop {
+        if let Some(_) = child.try_wait().unwrap() {
+            break child.wait_with_output().unwrap();
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the run did not stop"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(want_code), "{err}");
+    assert!(
+        err.contains(&format!("interrupted by SIG{signal}")),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted");
+    let t_end = summary["sim_time_s"].as_f64().unwrap();
+    assert!(t_end > 0.0 && t_end < 2000.0, "{t_end}");
+    let ticks = summary["control_ticks"].as_u64().unwrap() as usize;
+    let rows = |p: &Path| -> Vec<csv::StringRecord> {
+        csv::Reader::from_path(p)
+            .unwrap()
+            .records()
+            .map(|r| r.unwrap())
+            .collect()
+    };
+    let tele = rows(&out.join("telemetry.csv"));
+    assert_eq!(tele.len(), ticks);
+    assert_eq!(rows(&out.join("sensors.csv")).len(), ticks);
+    // The last row is the last tick completed, one control period before the time reached.
+    let last_t: f64 = tele.last().unwrap()[0].parse().unwrap();
+    assert!((t_end - last_t - 0.002).abs() < 1e-9, "{last_t} vs {t_end}");
+    assert!(std::fs::metadata(out.join("recording.rrd")).unwrap().len() > 1000);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn sigterm_stops_a_run_and_its_outputs_are_whole() {
+    interrupt("TERM", 143);
+}
+
+#[test]
+fn sigint_stops_a_run_and_its_outputs_are_whole() {
+    interrupt("INT", 130);
+}
