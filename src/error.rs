@@ -58,9 +58,10 @@ pub enum Error {
     #[error("{file}: {msg}")]
     Sweep { file: PathBuf, msg: String },
 
-    /// A run stopped by a signal (SIGINT 2, SIGTERM 15) at simulated time `t_s`.
-    #[error("t = {t_s:.4} s: interrupted by {}", signal_name(*.signal))]
-    Interrupted { t_s: f64, signal: i32 },
+    /// A run stopped by a signal (SIGINT 2, SIGTERM 15) at simulated time `t_s` (none: an
+    /// experiment of many runs, stopped between or inside them).
+    #[error("{}interrupted by {}", .t_s.map_or(String::new(), |t| format!("t = {t:.4} s: ")), signal_name(*.signal))]
+    Interrupted { t_s: Option<f64>, signal: i32 },
 
     /// Output files that could not be written (each message names its file).
     #[error("{}", .0.join("; "))]

@@ -3,6 +3,7 @@
 
 mod cli;
 
+use boomlab::Error;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -94,7 +95,11 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+            match e {
+                Error::Interrupted { signal, .. } => ExitCode::from((128 + signal) as u8),
+                e if e.is_bad_input() => ExitCode::from(2),
+                _ => ExitCode::from(1),
+            }
         }
     }
 }

@@ -74,3 +74,34 @@ fn sigterm_stops_a_run_and_its_outputs_are_whole() {
 fn sigint_stops_a_run_and_its_outputs_are_whole() {
     interrupt("INT", 130);
 }
+
+/// Rule: a long experiment (`tune`) stops at the next tick of the run in progress on SIGTERM,
+/// says so in one line and exits 143 without writing a half-tuned preset.
+#[test]
+fn sigterm_stops_tune_with_one_line() {
+    let dir = std::env::temp_dir().join(format!("boomlab_sig_tune_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let preset = dir.join("tuned.toml");
+    let child = Command::new(env!("CARGO_BIN_EXE_boomlab"))
+        .args(["tune", "--write"])
+        .arg(&preset)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(143), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(lines[0].contains("interrupted by SIGTERM"), "{err}");
+    assert!(!preset.exists(), "a stopped tune wrote its preset");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -32,6 +32,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
+    // SIGINT or SIGTERM stop the run in progress at its next tick; the command ends with
+    // exit 130 / 143 and writes nothing half-done.
+    super::stop_runs_on_signals()?;
     let src = source_or(&a.scene, "linear_drive.toml")?;
     for (flag, values) in [
         ("--pressures-mpa", &a.pressures_mpa),
@@ -51,6 +54,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         sets: a.common.sets,
     };
     let cal = calibrate(&src, &opts)?;
+    boomlab::sim::check_stop()?;
     if a.common.json {
         print_json(&cal);
     } else {

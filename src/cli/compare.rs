@@ -40,6 +40,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
+    // SIGINT or SIGTERM stop the run in progress at its next tick; the command ends with
+    // exit 130 / 143 and writes nothing half-done.
+    super::stop_runs_on_signals()?;
     let sets = a.sets;
     let gains = match a.gains.as_str() {
         "tuned" => GainPreset::Tuned,
@@ -63,6 +66,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         return Ok(ExitCode::SUCCESS);
     }
     let report = compare_experiment(gains, a.out.as_deref(), a.figures.as_deref(), &sets, a.seed)?;
+    boomlab::sim::check_stop()?;
     let rows = &report.rows;
     if a.json {
         println!("{}", serde_json::json!({ "rows": rows }));

@@ -49,7 +49,7 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
     let src = source(&scene)?;
     // SIGINT or SIGTERM stop the loop at the next tick; the outputs are written as after any
     // stop (a second signal ends the process at once).
-    let signals = super::stop_on_signals()?;
+    super::stop_runs_on_signals()?;
     let outcome = run_scene(
         &src,
         &RunOptions {
@@ -62,7 +62,6 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
                 connect,
             },
             no_record,
-            stop: Some(std::sync::Arc::clone(&signals.signal)),
         },
     )?;
     for e in &outcome.sink_errors {

@@ -36,6 +36,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
+    // SIGINT or SIGTERM stop the run in progress at its next tick; the command ends with
+    // exit 130 / 143 and writes nothing half-done.
+    super::stop_runs_on_signals()?;
     let src = source_or(&a.scene, "hiab_path_p_encoder.toml")?;
     // The folder is checked before the tuning's minutes, the file written after the table.
     if let Some(path) = &a.write {
@@ -43,6 +46,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
     }
     if a.paper_procedure {
         let rounds = paper_procedure(&src, &a.common.sets, None)?;
+        boomlab::sim::check_stop()?;
         if a.common.json {
             print_json(&rounds);
         } else {
@@ -65,6 +69,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
             p_only: a.p_only,
         },
     )?;
+    boomlab::sim::check_stop()?;
     if a.common.json {
         print_json(&t);
     } else {

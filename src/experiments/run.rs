@@ -2,14 +2,13 @@
 //! `summary.json`. A run that fails mid-way still writes what it computed.
 
 use std::path::PathBuf;
-use std::sync::atomic::AtomicUsize;
 use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::experiments::toolkit::outputs::{check_row_memory, summarize, write_outputs_all};
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
-use crate::telemetry::{Recording, Sink, StopSink, Summary};
+use crate::telemetry::{Recording, Summary};
 use crate::viz::{self, RecordOptions, RerunSink, Scenery};
 
 #[derive(Clone, Debug, Default)]
@@ -24,9 +23,6 @@ pub struct RunOptions {
     pub record: RecordOptions,
     /// No default `DIR/recording.rrd`.
     pub no_record: bool,
-    /// Stops the run at the next tick once it holds a signal number (see
-    /// [`crate::telemetry::StopSink`]); the outputs are written as after any stop.
-    pub stop: Option<std::sync::Arc<AtomicUsize>>,
 }
 
 /// What a run produced.
@@ -69,22 +65,12 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     if record.save.is_none() && !opts.no_record {
         record.save = Some(viz::default_rrd_path(&out_dir));
     }
-    Ok(run_loaded(&mut sim, out_dir, &record, opts.stop.as_deref()))
+    Ok(run_loaded(&mut sim, out_dir, &record))
 }
 
 /// Runs a built simulation with the Rerun sinks of `record` (none: no recording) and writes
 /// its outputs into `out_dir` (which exists).
-pub fn run_loaded(
-    sim: &mut Sim,
-    out_dir: PathBuf,
-    record: &RecordOptions,
-    stop: Option<&AtomicUsize>,
-) -> RunOutcome {
-    // The loop, through a StopSink when a stop flag is given.
-    let run = |sim: &mut Sim, sink: &mut dyn Sink| match stop {
-        Some(stop) => sim.run(&mut StopSink { inner: sink, stop }),
-        None => sim.run(sink),
-    };
+pub fn run_loaded(sim: &mut Sim, out_dir: PathBuf, record: &RecordOptions) -> RunOutcome {
     let scene = sim.scene().clone();
     let (stream, mut sink_errors) = viz::open_stream(&scene.name, record);
     let rrd = stream
@@ -97,7 +83,7 @@ pub fn run_loaded(
         Some(stream) => {
             let scenery = Scenery::of(sim);
             let mut sink = RerunSink::new(stream, scenery, scene.rates.control_hz, live);
-            let result = run(sim, &mut sink);
+            let result = sim.run(&mut sink);
             if let Err(e) = &result {
                 sink.note_error(sim.time_s(), &e.to_string());
             }
@@ -106,7 +92,7 @@ pub fn run_loaded(
         }
         None => {
             let mut recording = Recording::default();
-            (run(sim, &mut recording), recording, None)
+            (sim.run(&mut recording), recording, None)
         }
     };
     let wall = start.elapsed().as_secs_f64();

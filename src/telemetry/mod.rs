@@ -31,40 +31,6 @@ pub trait Sink {
     }
 }
 
-/// A sink that stops the run at the next control tick once `stop` holds a signal number
-/// (set by a SIGINT or SIGTERM handler): its row returns [`Error::Interrupted`] with the
-/// tick's time, so the loop ends and the caller writes what the inner sink holds.
-pub struct StopSink<'a> {
-    pub inner: &'a mut dyn Sink,
-    pub stop: &'a std::sync::atomic::AtomicUsize,
-}
-
-impl Sink for StopSink<'_> {
-    fn begin(&mut self, columns: &Columns) -> Result<()> {
-        self.inner.begin(columns)
-    }
-    fn row(&mut self, values: &[f64]) -> Result<()> {
-        let signal = self.stop.load(std::sync::atomic::Ordering::SeqCst);
-        if signal != 0 {
-            return Err(Error::Interrupted {
-                t_s: values.first().copied().unwrap_or(f64::NAN),
-                signal: signal as i32,
-            });
-        }
-        self.inner.row(values)
-    }
-    fn begin_sensors(&mut self, columns: &[String]) -> Result<()> {
-        self.inner.begin_sensors(columns)
-    }
-    fn sensor_row(&mut self, values: &[f64]) -> Result<()> {
-        self.inner.sensor_row(values)
-    }
-    fn wants_rows(&self) -> bool {
-        // The rows carry the tick's time, and the check runs in `row`.
-        true
-    }
-}
-
 /// Discards everything (benchmarks, sweeps).
 pub struct NullSink;
 

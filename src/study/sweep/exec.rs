@@ -420,7 +420,7 @@ impl Worker<'_> {
                 save: (keep == Keep::All).then(|| crate::viz::default_rrd_path(&out)),
                 ..Default::default()
             };
-            let o = run::run_loaded(sim, out, &record, None);
+            let o = run::run_loaded(sim, out, &record);
             let mut errs: Vec<String> = o.error.iter().map(|e| e.to_string()).collect();
             errs.extend(o.write_errors);
             errs.extend(o.sink_errors);
