@@ -8,17 +8,15 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn interrupt(signal: &str, want_code: i32) {
-    let out = std::env::temp_dir().join(format!("boomlab_sig_{signal}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
+/// Runs boomlab with `args`, sends it SIG`signal` 1.5 s in (inside the loop: the build and the
+/// equilibrium take well under that) and waits for it to end (at most 120 s).
+fn signalled(args: &[String], signal: &str) -> std::process::Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_boomlab"))
-        .args(["run", "--set", "duration_s=2000", "--out"])
-        .arg(&out)
+        .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Long enough to be inside the loop (the build and the equilibrium take well under this).
     std::thread::sleep(Duration::from_millis(1500));
     let status = Command::new("kill")
         .args([&format!("-{signal}"), &child.id().to_string()])
@@ -26,16 +24,24 @@ fn interrupt(signal: &str, want_code: i32) {
         .unwrap();
     assert!(status.success());
     let t0 = Instant::now();
-    let o = loop {
-        if let Some(_) = child.try_wait().unwrap() {
-            break child.wait_with_output().unwrap();
-        }
+    while child.try_wait().unwrap().is_none() {
         assert!(
             t0.elapsed() < Duration::from_secs(120),
-            "the run did not stop"
+            "the process did not stop"
         );
         std::thread::sleep(Duration::from_millis(50));
-    };
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn interrupt(signal: &str, want_code: i32) {
+    let out = std::env::temp_dir().join(format!("boomlab_sig_{signal}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut args: Vec<String> = ["run", "--set", "duration_s=2000", "--out"]
+        .map(String::from)
+        .to_vec();
+    args.push(out.display().to_string());
+    let o = signalled(&args, signal);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(want_code), "{err}");
     assert!(
@@ -83,20 +89,12 @@ fn sigterm_stops_tune_with_one_line() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let preset = dir.join("tuned.toml");
-    let child = Command::new(env!("CARGO_BIN_EXE_boomlab"))
-        .args(["tune", "--write"])
-        .arg(&preset)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let status = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let o = child.wait_with_output().unwrap();
+    let args = [
+        "tune".to_string(),
+        "--write".into(),
+        preset.display().to_string(),
+    ];
+    let o = signalled(&args, "TERM");
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(143), "{err}");
     let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
