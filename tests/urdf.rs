@@ -212,3 +212,56 @@ fn deeply_nested_xml_is_refused_before_urdf_rs_can_overflow_its_stack() {
     );
     assert!(load_str(&ok, Path::new("ok.urdf")).is_ok());
 }
+
+/// A small robot: a base, an arm on a revolute joint, and a `tool` link fixed to the arm
+/// whose inertial is `tool_inertial`.
+fn arm_with_tool(arm_inertia: &str, tool_inertial: &str) -> String {
+    format!(
+        r#"<robot name="arm">
+  <link name="base"/>
+  <link name="arm"><inertial><origin xyz="0.5 0 0"/><mass value="2"/>{arm_inertia}</inertial></link>
+  <link name="tool">{tool_inertial}</link>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="tool_fix" type="fixed"><parent link="arm"/><child link="tool"/>
+    <origin xyz="1 0 0"/></joint>
+</robot>"#
+    )
+}
+
+/// Rule: as Pinocchio does, a link with a singular (positive semi-definite) inertia, such as
+/// the near-massless dummy frame links of public robots, is accepted with a warning naming it
+/// and lumped into its body; a moving body whose lumped inertia stays singular is refused,
+/// naming its link and joint; an indefinite inertia is refused as before.
+#[test]
+fn singular_link_inertias_are_tolerated_where_the_body_keeps_inertia() {
+    let pd = r#"<inertia ixx="0.01" iyy="0.2" izz="0.2" ixy="0" ixz="0" iyz="0"/>"#;
+    let zero = r#"<inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/>"#;
+    let dummy = format!(r#"<inertial><mass value="0.001"/>{zero}</inertial>"#);
+    let m = load_str(&arm_with_tool(pd, &dummy), Path::new("arm.urdf")).unwrap();
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    assert!(m.warnings[0].contains("link `tool`") && m.warnings[0].contains("singular"));
+    // The dummy's 1 g at 1 m is in the arm's body.
+    let arm = m.bodies.iter().find(|b| b.name == "arm").unwrap();
+    assert!((arm.mass_kg - 2.001).abs() < 1e-12, "{}", arm.mass_kg);
+    // A point-mass arm with a point-mass tool: the moving body has no inertia about its COM
+    // along the arm (both masses on one line), so it is refused.
+    let e = load_str(&arm_with_tool(zero, &dummy), Path::new("arm.urdf"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("link `arm`")
+            && e.contains("joint `shoulder`")
+            && e.contains("singular inertia"),
+        "{e}"
+    );
+    // Indefinite stays refused.
+    let neg = r#"<inertia ixx="-1" iyy="0.2" izz="0.2" ixy="0" ixz="0" iyz="0"/>"#;
+    let e = load_str(&arm_with_tool(neg, &dummy), Path::new("arm.urdf"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("link `arm`: inertia is not positive definite"),
+        "{e}"
+    );
+}

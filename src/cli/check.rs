@@ -49,12 +49,18 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
             joints,
             compliant,
             frames,
-        } => println!(
+            warnings,
+        } => {
+            for w in &warnings {
+                eprintln!("warning: {file}: {w}");
+            }
+            println!(
             "{file}: ok: robot `{robot}`, {bodies} bodies, {} movable joints ({}){}, {frames} frames",
             joints.len(),
             joints.join(", "),
             optional(", compliant joints ({})", &compliant),
-        ),
+        );
+        }
         Checked::Scene {
             name,
             duration_s,

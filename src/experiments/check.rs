@@ -18,6 +18,8 @@ pub enum Checked {
         /// The compliant joints (`<boomlab:compliance>`).
         compliant: Vec<String>,
         frames: usize,
+        /// What the loader tolerated, one line each naming the link.
+        warnings: Vec<String>,
     },
     Scene {
         name: String,
@@ -52,6 +54,7 @@ pub fn check(file: &Path, sets: &[String]) -> Result<Checked> {
             joints: m.joints.iter().map(|j| j.name.clone()).collect(),
             compliant: m.flex.iter().map(|j| j.name.clone()).collect(),
             frames: m.frames.len(),
+            warnings: m.warnings.clone(),
         });
     }
     let src = SceneSource::from_file(file)?;

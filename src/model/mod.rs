@@ -135,6 +135,8 @@ pub struct MachineModel {
     /// The compliant joints (coordinates `joints.len()..`), in tree order.
     pub flex: Vec<Joint>,
     pub frames: Vec<Frame>,
+    /// What the loader tolerated (a singular link inertia …), one line each naming the link.
+    pub warnings: Vec<String>,
     /// `ancestors[b][k]`: coordinate k's joint lies between the root and body b.
     ancestors: Vec<Vec<bool>>,
     /// Every coordinate, parents before children.
@@ -172,6 +174,7 @@ impl MachineModel {
             joints,
             flex,
             frames,
+            warnings: Vec::new(),
             ancestors,
             order,
         }

@@ -252,8 +252,13 @@ fn inertia_matrix(i: &urdf_rs::Inertia) -> Matrix3<f64> {
 }
 
 /// A link's own mass properties, validated: `None` for a massless frame (no `<inertial>`).
+/// A positive semi-definite but singular inertia (a point mass, a dummy frame link's zeros or
+/// a rod) is accepted with a warning in `warnings`, as Pinocchio accepts it; whether it leaves
+/// a moving body without inertia is checked on the body, after the links fixed to it are
+/// lumped in.
 fn link_inertial(
     link: &urdf_rs::Link,
+    warnings: &mut Vec<String>,
 ) -> std::result::Result<Option<(f64, Isometry3<f64>, Matrix3<f64>)>, UrdfIssue> {
     let inr = &link.inertial;
     let name = &link.name;
@@ -280,6 +285,16 @@ fn link_inertial(
             format!("mass must be positive, got {m} kg"),
         ));
     }
+    let e = i.symmetric_eigenvalues();
+    let scale = e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let singular_psd = i.cholesky().is_none() && e.iter().all(|&x| x >= -1e-12 * scale);
+    if singular_psd {
+        warnings.push(format!(
+            "link `{name}`: inertia is singular (principal moments {:.3e}, {:.3e}, {:.3e} kg m²); accepted, lumped with the links fixed to it",
+            e[0], e[1], e[2]
+        ));
+        return Ok(Some((m, pose(&inr.origin), i)));
+    }
     if i.cholesky().is_none() {
         return Err(UrdfIssue::at(
             format!("link `{name}`"),
@@ -294,7 +309,6 @@ fn link_inertial(
             ),
         ));
     }
-    let e = i.symmetric_eigenvalues();
     let (a, b, c) = (e[0], e[1], e[2]);
     let tol = 1e-9 * (a + b + c);
     if a + b < c - tol || a + c < b - tol || b + c < a - tol {
@@ -487,6 +501,7 @@ fn convert(
 
     let mut collisions: Vec<Vec<Shape>> = vec![Vec::new(); bodies_acc.len()];
     let mut visuals: Vec<Vec<Shape>> = vec![Vec::new(); bodies_acc.len()];
+    let mut warnings: Vec<String> = Vec::new();
     let materials: HashMap<&str, [f64; 4]> = robot
         .materials
         .iter()
@@ -494,7 +509,7 @@ fn convert(
         .collect();
     for (li, link) in robot.links.iter().enumerate() {
         let b = body_of[li];
-        if let Some((m, x_fi, i)) = link_inertial(link)? {
+        if let Some((m, x_fi, i)) = link_inertial(link, &mut warnings)? {
             bodies_acc[b].add(&x_bf_of[li], m, &x_fi, &i);
         }
         for (k, c) in link.collision.iter().enumerate() {
@@ -530,6 +545,11 @@ fn convert(
         if b > 0 && m <= 0.0 {
             let jn = &joints[body_joint[b].unwrap()].name;
             return Err(UrdfIssue::at(format!("link `{name}`"), format!("the body moved by joint `{jn}` has no mass (give it or a link fixed to it an <inertial>)")));
+        }
+        if b > 0 && i.cholesky().is_none() {
+            let jn = &joints[body_joint[b].unwrap()].name;
+            let e = i.symmetric_eigenvalues();
+            return Err(UrdfIssue::at(format!("link `{name}`"), format!("the body moved by joint `{jn}` has a singular inertia even with the links fixed to it lumped in (principal moments {:.3e}, {:.3e}, {:.3e} kg m²): the joint would move a body without inertia", e[0], e[1], e[2])));
         }
         bodies.push(Body {
             name,
@@ -572,14 +592,9 @@ fn convert(
     }
     let (flex, machine): (Vec<Joint>, Vec<Joint>) =
         joints.into_iter().partition(|j| j.compliance.is_some());
-    Ok(MachineModel::new(
-        robot.name.clone(),
-        bodies,
-        machine,
-        flex,
-        frames,
-        coord_of,
-    ))
+    let mut model = MachineModel::new(robot.name.clone(), bodies, machine, flex, frames, coord_of);
+    model.warnings = warnings;
+    Ok(model)
 }
 
 /// The links of a URDF as one tree: each link's index by name, each link's child joints (URDF
