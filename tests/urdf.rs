@@ -121,10 +121,6 @@ fn each_malformed_urdf_gives_an_error_naming_the_element() {
             "link `link1`: inertia is not positive definite",
         ),
         (
-            base.replacen(r#"ixx="34.97""#, r#"ixx="80""#, 1),
-            "link `link1`: principal inertias",
-        ),
-        (
             base.replacen(r#"<axis xyz="1 0 0"/>"#, r#"<axis xyz="0 0 0"/>"#, 1),
             "joint `lift`: axis",
         ),
@@ -229,10 +225,12 @@ fn arm_with_tool(arm_inertia: &str, tool_inertial: &str) -> String {
     )
 }
 
-/// Rule: as Pinocchio does, a link with a singular (positive semi-definite) inertia, such as
-/// the near-massless dummy frame links of public robots, is accepted with a warning naming it
-/// and lumped into its body; a moving body whose lumped inertia stays singular is refused,
-/// naming its link and joint; an indefinite inertia is refused as before.
+/// Rule: what Pinocchio loads is accepted with a warning naming the link or joint: a singular
+/// (positive semi-definite) link inertia, such as the near-massless dummy frame links of
+/// public robots, lumped into its body; principal moments that violate the triangle
+/// inequality; zero mass with an inertia (massless); a revolute joint without limits
+/// (unlimited). A moving body whose lumped inertia stays singular is refused, naming its link
+/// and joint; an indefinite inertia is refused as before.
 #[test]
 fn singular_link_inertias_are_tolerated_where_the_body_keeps_inertia() {
     let pd = r#"<inertia ixx="0.01" iyy="0.2" izz="0.2" ixy="0" ixz="0" iyz="0"/>"#;
@@ -255,6 +253,28 @@ fn singular_link_inertias_are_tolerated_where_the_body_keeps_inertia() {
             && e.contains("singular inertia"),
         "{e}"
     );
+    // Principal moments no real body has (the triangle inequality), zero mass with an
+    // inertia, a revolute joint without <limit>: warnings, as Pinocchio loads them.
+    let odd = r#"<inertia ixx="0.5" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/>"#;
+    let massless = r#"<inertial><mass value="0"/><inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+    let text = arm_with_tool(odd, massless).replace(
+        r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
+        "",
+    );
+    let m = load_str(&text, Path::new("arm.urdf")).unwrap();
+    let w = m.warnings.join("\n");
+    assert_eq!(m.warnings.len(), 3, "{w}");
+    assert!(
+        w.contains("link `arm`: principal inertias") && w.contains("triangle inequality"),
+        "{w}"
+    );
+    assert!(
+        w.contains("link `tool`: zero mass")
+            && w.contains("joint `shoulder`")
+            && w.contains("unlimited"),
+        "{w}"
+    );
+    assert_eq!(m.joints[0].limits, None);
     // Indefinite stays refused.
     let neg = r#"<inertia ixx="-1" iyy="0.2" izz="0.2" ixy="0" ixz="0" iyz="0"/>"#;
     let e = load_str(&arm_with_tool(neg, &dummy), Path::new("arm.urdf"))

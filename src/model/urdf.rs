@@ -279,7 +279,13 @@ fn link_inertial(
     if m == 0.0 && i.iter().all(|x| *x == 0.0) {
         return Ok(None);
     }
-    if m <= 0.0 {
+    if m == 0.0 {
+        warnings.push(format!(
+            "link `{name}`: zero mass with a non-zero inertia; taken as massless"
+        ));
+        return Ok(None);
+    }
+    if m < 0.0 {
         return Err(UrdfIssue::at(
             format!("link `{name}`"),
             format!("mass must be positive, got {m} kg"),
@@ -312,7 +318,8 @@ fn link_inertial(
     let (a, b, c) = (e[0], e[1], e[2]);
     let tol = 1e-9 * (a + b + c);
     if a + b < c - tol || a + c < b - tol || b + c < a - tol {
-        return Err(UrdfIssue::at(format!("link `{name}`"), format!("principal inertias {a:.6}, {b:.6}, {c:.6} kg m² violate the triangle inequality (no real body has them)")));
+        // No real body has them, but the dynamics are well posed (Pinocchio loads them).
+        warnings.push(format!("link `{name}`: principal inertias {a:.6}, {b:.6}, {c:.6} kg m² violate the triangle inequality (no real body has them); accepted"));
     }
     Ok(Some((m, pose(&inr.origin), i)))
 }
@@ -419,6 +426,7 @@ fn convert(
     robot: &urdf_rs::Robot,
     compliance: &HashMap<String, Compliance>,
 ) -> std::result::Result<MachineModel, UrdfIssue> {
+    let mut warnings: Vec<String> = Vec::new();
     // (Every name the scan found is a robot-level joint that urdf-rs parsed too.)
     for j in robot
         .joints
@@ -442,7 +450,7 @@ fn convert(
         link_ix,
         children,
         root,
-    } = link_tree(robot)?;
+    } = link_tree(robot, &mut warnings)?;
 
     // Walk the tree breadth first from the root (parents before children, URDF order among
     // siblings), lumping links on fixed joints into their parent's body.
@@ -481,7 +489,8 @@ fn convert(
                     child_body: b,
                     x_pj,
                     axis_j: Unit::new_normalize(vec3(&j.axis.xyz)),
-                    limits: (kind != JointKind::Continuous)
+                    limits: (kind != JointKind::Continuous
+                        && !(j.limit.lower == 0.0 && j.limit.upper == 0.0))
                         .then_some((j.limit.lower, j.limit.upper)),
                     effort: j.limit.effort,
                     velocity: j.limit.velocity,
@@ -501,7 +510,6 @@ fn convert(
 
     let mut collisions: Vec<Vec<Shape>> = vec![Vec::new(); bodies_acc.len()];
     let mut visuals: Vec<Vec<Shape>> = vec![Vec::new(); bodies_acc.len()];
-    let mut warnings: Vec<String> = Vec::new();
     let materials: HashMap<&str, [f64; 4]> = robot
         .materials
         .iter()
@@ -606,7 +614,10 @@ struct LinkTree<'a> {
 }
 
 /// Checks names, parents and joints and finds the root; the message names the link or joint.
-fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, UrdfIssue> {
+fn link_tree<'a>(
+    robot: &'a urdf_rs::Robot,
+    warnings: &mut Vec<String>,
+) -> std::result::Result<LinkTree<'a>, UrdfIssue> {
     // Names.
     let mut link_ix: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
@@ -652,7 +663,7 @@ fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, UrdfIs
         }
         parent_joint[c] = Some(ji);
         children[p].push(ji);
-        check_joint(j)?;
+        check_joint(j, warnings)?;
     }
     let roots: Vec<usize> = (0..robot.links.len())
         .filter(|&i| parent_joint[i].is_none())
@@ -681,7 +692,10 @@ fn link_tree(robot: &urdf_rs::Robot) -> std::result::Result<LinkTree<'_>, UrdfIs
 }
 
 /// Checks one joint's origin, axis, damping and limits.
-fn check_joint(j: &urdf_rs::Joint) -> std::result::Result<(), UrdfIssue> {
+fn check_joint(
+    j: &urdf_rs::Joint,
+    warnings: &mut Vec<String>,
+) -> std::result::Result<(), UrdfIssue> {
     let name = &j.name;
     if !finite3(&j.origin.xyz) || !finite3(&j.origin.rpy) {
         return Err(UrdfIssue::at(
@@ -726,12 +740,9 @@ fn check_joint(j: &urdf_rs::Joint) -> std::result::Result<(), UrdfIssue> {
                     ));
                 }
                 if lo == 0.0 && hi == 0.0 {
-                    return Err(UrdfIssue::at(
-                        format!("joint `{name}`"),
-                        format!(
-                            "a {:?} joint needs a <limit> with lower < upper",
-                            j.joint_type
-                        ),
+                    warnings.push(format!(
+                        "joint `{name}`: a {:?} joint without limits (no <limit>, or lower = upper = 0); taken as unlimited",
+                        j.joint_type
                     ));
                 }
             }
