@@ -4,8 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use boomlab::study::claims_study::{
-    analyse, default_machine, paper_figures, sweep_text, Study, CLAIMS, DEFAULT_POINTS,
-    DEFAULT_SEEDS, GAIN_SETS,
+    analyse, paper_figures, sweep_text, Study, CLAIMS, DEFAULT_POINTS, DEFAULT_SEEDS, GAIN_SETS,
 };
 use boomlab::study::sweep::exec::Keep;
 use boomlab::study::sweep::results::merge;
@@ -130,9 +129,9 @@ fn claims(a: ClaimsArgs) -> Result<ExitCode, Error> {
     let mut study = analyse(&sweep, &dir)?;
     // The default machine, measured like the study's machines (its first case's seed).
     let seed = boomlab::study::sweep::design::case_seed(sweep.file.sweep.seed, 0);
-    let d = default_machine(&sweep.file.sweep.set, seed)?;
+    let d = boomlab::study::claims::evaluate(&sweep.file.sweep.set, seed)?;
     study.default_machine = Some(serde_json::to_value(&d).expect("json"));
-    write_outputs(&study, &a.out)?;
+    study.write_tables(&a.out)?;
     let figs = a.out.join("figures");
     study.figures(&figs)?;
     if !a.no_paper_figures {
@@ -154,20 +153,6 @@ fn shard_dirs(out: &Path) -> Result<Vec<PathBuf>, Error> {
     }
     v.sort();
     Ok(v.into_iter().map(|(_, p)| p).collect())
-}
-
-fn write_outputs(study: &Study, out: &Path) -> Result<(), Error> {
-    let w = |name: &str, text: String| -> Result<(), Error> {
-        let p = out.join(name);
-        std::fs::write(&p, text).map_err(|e| Error::io(&p, e))
-    };
-    let mut json = serde_json::to_value(study).expect("json");
-    json["machines"] = serde_json::to_value(&study.machines).expect("json");
-    w("study.json", format!("{json:#}\n"))?;
-    w("claims.csv", study.claims_csv())?;
-    w("sensitivity.csv", study.sensitivity_csv())?;
-    w("machines.csv", study.machines_csv())?;
-    Ok(())
 }
 
 fn print_summary(s: &Study, out: &Path) {

@@ -70,13 +70,19 @@ pub fn rank_parameters(params: &[(String, Vec<f64>)], y: &[f64]) -> Vec<(String,
         .iter()
         .map(|(name, x)| (name.clone(), spearman(x, y)))
         .collect();
-    out.sort_by(|a, b| match (a.1, b.1) {
+    out.sort_by(|a, b| by_strength(a.1, b.1));
+    out
+}
+
+/// The order of [`rank_parameters`]: larger |ρ| first, an undefined ρ last (a stable sort
+/// keeps ties in their given order).
+pub fn by_strength(a: Option<f64>, b: Option<f64>) -> std::cmp::Ordering {
+    match (a, b) {
         (Some(p), Some(q)) => q.abs().total_cmp(&p.abs()),
         (Some(_), None) => std::cmp::Ordering::Less,
         (None, Some(_)) => std::cmp::Ordering::Greater,
         (None, None) => std::cmp::Ordering::Equal,
-    });
-    out
+    }
 }
 
 #[cfg(test)]

@@ -27,9 +27,9 @@ use crate::control::presets::{GainPreset, TunedGains};
 use crate::error::{Error, Result};
 use crate::experiments::compare::{compare, identified_table_i, CompareFiles};
 use crate::scene::{self, SceneSource};
-use crate::study::analysis::{spearman, wilson};
-use crate::study::claims::{self, ClaimsResult};
-use crate::study::sweep::results::{cases_dir, CaseRecord};
+use crate::study::analysis::{by_strength, spearman, wilson};
+use crate::study::claims;
+use crate::study::sweep::results::{finished, read_record, CaseRecord};
 use crate::study::sweep::spec::Values;
 use crate::study::sweep::Sweep;
 use crate::viz::figure::{Figure, Mark, Panel, Series, COLORS, GREY};
@@ -314,6 +314,14 @@ fn numeric(param: &crate::study::sweep::spec::Param, v: &Value) -> f64 {
     }
 }
 
+/// [`numeric`] of a value as the sweep file gives it.
+fn numeric_toml(param: &crate::study::sweep::spec::Param, v: &toml::Value) -> f64 {
+    numeric(
+        param,
+        &serde_json::to_value(v).expect("a TOML value is JSON"),
+    )
+}
+
 /// The value of a dotted key in a scene (as JSON).
 fn scene_value(scene: &Value, key: &str) -> Option<Value> {
     let mut v = scene;
@@ -323,14 +331,19 @@ fn scene_value(scene: &Value, key: &str) -> Option<Value> {
     Some(v.clone())
 }
 
-/// The MEMS accelerometer's output-filter delay of a scene (s), and that plus the latency.
-fn mems_delays(sets: &[String]) -> Result<(f64, f64)> {
+/// The path scene the claims run on, with `sets`.
+fn path_scene(sets: &[String]) -> Result<(scene::Scene, crate::model::MachineModel)> {
     let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
-    let (sc, model) = scene::load(&src, sets)?;
+    scene::load(&src, sets)
+}
+
+/// The MEMS accelerometer's output-filter delay of a scene (s), and that plus the chips' mean
+/// latency.
+fn mems_delays(sc: &scene::Scene, model: &crate::model::MachineModel) -> (f64, f64) {
     let rate = sc.sensors.rate_hz.unwrap_or(sc.rates.control_hz);
     let errors = sc.sensors.errors();
     let d = errors.accel.group_delay_s(rate);
-    Ok((d, d + errors.mean_latency_s(sc.sensors.chips(&model).len())))
+    (d, d + errors.mean_latency_s(sc.sensors.chips(model).len()))
 }
 
 const FILTER_DELAY: &str = "accel_filter_delay_s";
@@ -339,8 +352,7 @@ const MEMS_DELAY: &str = "mems_delay_s";
 /// The analysis axes: the sweep's parameters and two derived ones (the accelerometer filter's
 /// delay, and that plus the latency), with today's default values.
 fn axes(sweep: &Sweep) -> Result<Vec<AxisDef>> {
-    let src = SceneSource::builtin("hiab_path_p_encoder.toml").expect("built in");
-    let (sc, model) = scene::load(&src, &sweep.file.sweep.set)?;
+    let (sc, model) = path_scene(&sweep.file.sweep.set)?;
     // Every actuator's parameters after defaults (the scene lists only its overrides).
     let actuators: serde_json::Map<String, Value> = sc
         .actuators_resolved(&model)
@@ -363,10 +375,7 @@ fn axes(sweep: &Sweep) -> Result<Vec<AxisDef>> {
             Values::LogUniform(a, b) | Values::Logspace(a, b, _) => (*a, *b, true),
             Values::Normal(m, s) => (m - 2.0 * s, m + 2.0 * s, false),
             Values::List(l) => {
-                let xs: Vec<f64> = l
-                    .iter()
-                    .map(|v| numeric(p, &serde_json::to_value(v).expect("json")))
-                    .collect();
+                let xs: Vec<f64> = l.iter().map(|v| numeric_toml(p, v)).collect();
                 let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
                 let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                 (lo, hi, false)
@@ -405,7 +414,7 @@ fn axes(sweep: &Sweep) -> Result<Vec<AxisDef>> {
             default,
         });
     }
-    let (fd, md) = mems_delays(&sweep.file.sweep.set)?;
+    let (fd, md) = mems_delays(&sc, &model);
     out.push(AxisDef {
         name: FILTER_DELAY.into(),
         meaning: "the accelerometer output filter's DC group delay (s), from its kind and corner"
@@ -433,25 +442,9 @@ fn majority(k: usize, n: usize) -> bool {
 
 /// Reads a study's sweep folder (its records) into machines.
 fn machines(sweep: &Sweep, dir: &Path, axes: &[AxisDef]) -> Result<(Vec<Machine>, usize)> {
-    let cases = cases_dir(dir);
     let mut by_point: BTreeMap<usize, Vec<CaseRecord>> = BTreeMap::new();
-    let ids = crate::study::sweep::results::finished(dir)?;
-    for id in ids {
-        let p = crate::study::sweep::results::record_path(dir, id);
-        let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-        let r: CaseRecord = serde_json::from_str(&text).map_err(|e| Error::Sweep {
-            file: p.clone(),
-            msg: format!("not a case record: {e}"),
-        })?;
-        if r.fingerprint != sweep.fingerprint {
-            return Err(Error::Sweep {
-                file: cases.clone(),
-                msg: format!(
-                    "case {} is of another sweep (fingerprint {}, this study's {})",
-                    r.id, r.fingerprint, sweep.fingerprint
-                ),
-            });
-        }
+    for id in finished(dir)? {
+        let r = read_record(dir, id, &sweep.fingerprint)?;
         by_point.entry(r.point).or_default().push(r);
     }
     let mut failed = 0;
@@ -464,9 +457,10 @@ fn machines(sweep: &Sweep, dir: &Path, axes: &[AxisDef]) -> Result<(Vec<Machine>
             .params()
             .iter()
             .zip(&values)
-            .map(|(p, v)| numeric(p, &serde_json::to_value(v).expect("json")))
+            .map(|(p, v)| numeric_toml(p, v))
             .collect();
-        let (fd, md) = mems_delays(&sets)?;
+        let (sc, model) = path_scene(&sets)?;
+        let (fd, md) = mems_delays(&sc, &model);
         x.extend([fd, md]);
         debug_assert_eq!(x.len(), axes.len());
         let ok: Vec<&CaseRecord> = recs.iter().filter(|r| r.status == "ok").collect();
@@ -590,12 +584,7 @@ fn sensitivities(axes: &[AxisDef], xs: &[&[f64]], y: &[f64]) -> Vec<Sensitivity>
             }
         })
         .collect();
-    out.sort_by(|a, b| match (a.rho, b.rho) {
-        (Some(p), Some(q)) => q.abs().total_cmp(&p.abs()),
-        (Some(_), None) => std::cmp::Ordering::Less,
-        (None, Some(_)) => std::cmp::Ordering::Greater,
-        (None, None) => std::cmp::Ordering::Equal,
-    });
+    out.sort_by(|a, b| by_strength(a.rho, b.rho));
     out
 }
 
@@ -628,8 +617,9 @@ pub fn analyse(sweep: &Sweep, dir: &Path) -> Result<Study> {
     let measured: Vec<&Machine> = machines.iter().filter(|m| m.seeds_ok > 0).collect();
     let adm: Vec<&Machine> = measured.iter().copied().filter(|m| m.admissible).collect();
     let mut shares = BTreeMap::new();
+    let mut seeds_disagree = BTreeMap::new();
     for set in GAIN_SETS {
-        let mut s = BTreeMap::new();
+        let (mut s, mut d) = (BTreeMap::new(), BTreeMap::new());
         for c in CLAIMS {
             let on: Vec<&ClaimOnMachine> = adm
                 .iter()
@@ -639,20 +629,13 @@ pub fn analyse(sweep: &Sweep, dir: &Path) -> Result<Study> {
                 c.key.to_string(),
                 Share::of(on.iter().filter(|c| c.holds).count(), on.len()),
             );
-        }
-        shares.insert(set.to_string(), s);
-    }
-    let mut seeds_disagree = BTreeMap::new();
-    for set in GAIN_SETS {
-        let mut d = BTreeMap::new();
-        for c in CLAIMS {
-            let n = adm
+            let split = on
                 .iter()
-                .filter_map(|m| m.claims[set].get(c.key))
                 .filter(|k| k.seed_share > 0.0 && k.seed_share < 1.0)
                 .count();
-            d.insert(c.key.to_string(), n);
+            d.insert(c.key.to_string(), split);
         }
+        shares.insert(set.to_string(), s);
         seeds_disagree.insert(set.to_string(), d);
     }
     let mut sensitivity = BTreeMap::new();
@@ -713,9 +696,9 @@ pub fn analyse(sweep: &Sweep, dir: &Path) -> Result<Study> {
             .map(|k| k.to_string())
             .collect()
     };
+    let holding: Vec<(&Machine, Vec<String>)> = adm.iter().map(|m| (*m, held(m))).collect();
     let mut combinations: BTreeMap<String, usize> = BTreeMap::new();
-    for m in &adm {
-        let h = held(m);
+    for (_, h) in &holding {
         let key = if h.is_empty() {
             "none".to_string()
         } else {
@@ -723,12 +706,12 @@ pub fn analyse(sweep: &Sweep, dir: &Path) -> Result<Study> {
         };
         *combinations.entry(key).or_default() += 1;
     }
-    let most = adm.iter().map(|m| held(m).len()).max().unwrap_or(0);
-    let region_ms: Vec<&Machine> = adm
+    let most = holding.iter().map(|(_, h)| h.len()).max().unwrap_or(0);
+    let region_held: Vec<&(&Machine, Vec<String>)> = holding
         .iter()
-        .copied()
-        .filter(|m| held(m).len() == most && most > 0)
+        .filter(|(_, h)| h.len() == most && most > 0)
         .collect();
+    let region_ms: Vec<&Machine> = region_held.iter().map(|(m, _)| *m).collect();
     let mut ranges = BTreeMap::new();
     for (i, a) in axes.iter().enumerate() {
         let v: Vec<f64> = region_ms
@@ -753,7 +736,10 @@ pub fn analyse(sweep: &Sweep, dir: &Path) -> Result<Study> {
     let region = Region {
         points: region_ms.iter().map(|m| m.point).collect(),
         claims_held: most,
-        holding: region_ms.first().map(|m| held(m)).unwrap_or_default(),
+        holding: region_held
+            .first()
+            .map(|(_, h)| h.clone())
+            .unwrap_or_default(),
         ranges,
         chosen: chosen.map(|(m, _)| m.point),
         chosen_distance: chosen.map(|(_, d)| d),
@@ -819,6 +805,21 @@ impl Study {
             }
         }
         String::from_utf8(w.into_inner().expect("memory")).expect("utf-8")
+    }
+
+    /// Writes `study.json` (the findings and every machine), `claims.csv`, `sensitivity.csv`
+    /// and `machines.csv` into `out`.
+    pub fn write_tables(&self, out: &Path) -> Result<()> {
+        let w = |name: &str, text: String| -> Result<()> {
+            let p = out.join(name);
+            std::fs::write(&p, text).map_err(|e| Error::io(&p, e))
+        };
+        let mut json = serde_json::to_value(self).expect("json");
+        json["machines"] = serde_json::to_value(&self.machines).expect("json");
+        w("study.json", format!("{json:#}\n"))?;
+        w("claims.csv", self.claims_csv())?;
+        w("sensitivity.csv", self.sensitivity_csv())?;
+        w("machines.csv", self.machines_csv())
     }
 
     /// `sensitivity.csv`: per claim (and `admissible`), each parameter's ρ, p-value and n.
@@ -1159,11 +1160,6 @@ pub fn paper_figures(dir: &Path, chosen: Option<&Machine>) -> Result<Vec<PathBuf
         }
     }
     Ok(out)
-}
-
-/// The default machine's claims (one evaluation with `seed`).
-pub fn default_machine(sets: &[String], seed: u64) -> Result<ClaimsResult> {
-    claims::evaluate(sets, seed)
 }
 
 #[cfg(test)]

@@ -5,7 +5,6 @@
 //! The font is DejaVu Sans, embedded (the `dejavu` crate): a PNG looks the same on a machine
 //! without fonts, and the SVG's text is laid out with the same metrics.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
@@ -454,8 +453,7 @@ fn draw_panel<DB: DrawingBackend>(
                     }
                 };
                 if let Some(b) = &s.interval {
-                    for (&(x, y), &(l, h)) in pts.iter().zip(b) {
-                        let _ = y;
+                    for (&(x, _), &(l, h)) in pts.iter().zip(b) {
                         chart
                             .draw_series(std::iter::once(PathElement::new(
                                 vec![(x, l), (x, h)],
@@ -519,10 +517,4 @@ fn draw_panel<DB: DrawingBackend>(
             .map_err(e)?;
     }
     Ok(())
-}
-
-/// Writes `text` to `path` (a figure's caption or notes beside it).
-pub fn write_text(path: &Path, text: &str) -> Result<()> {
-    let mut f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    f.write_all(text.as_bytes()).map_err(|e| Error::io(path, e))
 }

@@ -258,23 +258,53 @@ fn as_number(v: &serde_json::Value) -> Option<f64> {
     }
 }
 
-fn read_row(dir: &Path, id: usize, fingerprint: &str) -> Result<RecordRow> {
+/// A record's identity: the sweep's fingerprint and the case number it claims.
+trait Identified {
+    fn identity(&self) -> (&str, usize);
+}
+
+impl Identified for RecordRow {
+    fn identity(&self) -> (&str, usize) {
+        (&self.fingerprint, self.id)
+    }
+}
+
+impl Identified for CaseRecord {
+    fn identity(&self) -> (&str, usize) {
+        (&self.fingerprint, self.id)
+    }
+}
+
+/// Reads case `id`'s record in `dir`, refusing one of another sweep or case.
+fn read_checked<T: serde::de::DeserializeOwned + Identified>(
+    dir: &Path,
+    id: usize,
+    fingerprint: &str,
+) -> Result<T> {
     let p = record_path(dir, id);
     let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-    let r: RecordRow = serde_json::from_str(&text).map_err(|e| Error::Sweep {
+    let r: T = serde_json::from_str(&text).map_err(|e| Error::Sweep {
         file: p.clone(),
         msg: format!("not a case record: {e}"),
     })?;
-    if r.fingerprint != fingerprint || r.id != id {
+    let (fp, rid) = r.identity();
+    if fp != fingerprint || rid != id {
         return Err(Error::Sweep {
             file: p,
-            msg: format!(
-                "is case {} of sweep {}, not case {id} of {fingerprint}",
-                r.id, r.fingerprint
-            ),
+            msg: format!("is case {rid} of sweep {fp}, not case {id} of {fingerprint}"),
         });
     }
     Ok(r)
+}
+
+fn read_row(dir: &Path, id: usize, fingerprint: &str) -> Result<RecordRow> {
+    read_checked(dir, id, fingerprint)
+}
+
+/// Case `id`'s whole record (its result included) in `dir`, checked to be of the sweep with
+/// `fingerprint`.
+pub fn read_record(dir: &Path, id: usize, fingerprint: &str) -> Result<CaseRecord> {
+    read_checked(dir, id, fingerprint)
 }
 
 /// Student's t quantile t(0.975, n − 1) for the 95 % interval of a mean of n values.
