@@ -54,7 +54,7 @@ fn record_in_memory(scene: &str, sets: &[&str]) -> (Counts, usize, usize) {
     let mut sink = RerunSink::new(rec, Scenery::of(&sim), scene.rates.control_hz, true);
     sim.run(&mut sink).expect("run");
     sink.finish().expect("finish");
-    let ticks = sink.recording.rows.len();
+    let ticks = sink.rows_received();
     drop(sink);
     let (counts, bp) = count(storage.take());
     (counts, bp, ticks)

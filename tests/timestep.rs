@@ -9,7 +9,7 @@ mod common;
 use boomlab::control::presets::tuned_gains;
 use boomlab::experiments::tune::tune;
 use boomlab::scene::SceneSource;
-use boomlab::telemetry::{Recording, Summary};
+use boomlab::telemetry::{Recording, RunStats, StatsPlan, Summary};
 
 #[test]
 fn halving_the_time_step_changes_the_results_by_less_than_one_percent() {
@@ -34,10 +34,16 @@ fn halving_the_time_step_changes_the_results_by_less_than_one_percent() {
 /// The acceleration error and lag of the encoder and MEMS estimates, per joint, within 3 %.
 fn assert_estimates_converged(what: &str, coarse: &Recording, fine: &Recording) {
     let joints = ["lift".to_string(), "tilt".to_string()];
-    let (c, f) = (
-        Summary::joints_from(coarse, &joints),
-        Summary::joints_from(fine, &joints),
-    );
+    let figures = |rec: &Recording| {
+        let t = rec.column("t");
+        let plan = StatsPlan {
+            joints: joints.to_vec(),
+            control_hz: 1.0 / (t[1] - t[0]),
+            ..Default::default()
+        };
+        RunStats::of(plan, rec).joints()
+    };
+    let (c, f) = (figures(coarse), figures(fine));
     for j in &joints {
         for src in ["encoder", "mems"] {
             let (a, b) = (&c[j].estimates[src], &f[j].estimates[src]);

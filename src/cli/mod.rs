@@ -93,17 +93,16 @@ pub fn stop_on_signals() -> Result<Stop, Error> {
 
 /// SIGINT and SIGTERM handlers for a command whose runs stop cleanly: the first signal asks
 /// every run to stop at its next tick ([`boomlab::sim::request_stop`]; the command then writes
-/// what it has and exits 128 + the signal), a second one ends the process at once.
-pub fn stop_runs_on_signals() -> Result<(), Error> {
+/// what it has and exits 128 + the signal) and sets the returned flags, a second one ends the
+/// process at once.
+pub fn stop_runs_on_signals() -> Result<Stop, Error> {
     let s = stop_on_signals()?;
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         // SAFETY: the action is one atomic store, which is async-signal-safe.
         unsafe { signal_hook::low_level::register(sig, move || boomlab::sim::request_stop(sig)) }
             .map_err(|e| Error::io("signal handler", e))?;
     }
-    // The flags of `stop_on_signals` arm the second signal's immediate exit.
-    drop(s);
-    Ok(())
+    Ok(s)
 }
 
 /// Pretty JSON on stdout.

@@ -97,11 +97,13 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
     if let (Some(m), Some(r)) = (s.e_c_max_m, s.e_c_rms_m) {
         println!("tracking error e_c: max {m:.4} m, RMS {r:.4} m");
     }
-    if outcome.write_errors.is_empty() {
+    // (A file that failed mid-run is the run's error: then it was not written whole.)
+    let file_failed = matches!(outcome.error, Some(Error::Io { .. }));
+    if outcome.write_errors.is_empty() && !file_failed {
         println!(
             "wrote {}/telemetry.csv{} and summary.json",
             outcome.out_dir.display(),
-            if outcome.recording.sensors.is_some() {
+            if outcome.has_sensors {
                 ", sensors.csv"
             } else {
                 ""

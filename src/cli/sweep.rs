@@ -167,8 +167,9 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
 }
 
 /// Runs a loaded sweep's cases into `out` on `jobs` workers, with a progress bar on a
-/// terminal; SIGINT or SIGTERM stop taking cases (the tables of what finished are written)
-/// and the exit code (130 or 143) is returned. Prints the one-line result.
+/// terminal; SIGINT or SIGTERM stop the cases in flight at their next tick and take no more
+/// (the tables of what finished are written; the stopped cases run again on resuming) and the
+/// exit code (130 or 143) is returned. Prints the one-line result.
 pub fn run_cases(
     sweep: &Sweep,
     out: &Path,
@@ -176,8 +177,9 @@ pub fn run_cases(
     keep: Keep,
     shard: Option<Shard>,
 ) -> Result<Option<u8>, Error> {
-    // SIGINT or SIGTERM: take no new cases (a second one ends the process at once).
-    let super::Stop { stop, signal } = super::stop_on_signals()?;
+    // SIGINT or SIGTERM: stop the running cases, take no new ones (a second one ends the
+    // process at once).
+    let super::Stop { stop, signal } = super::stop_runs_on_signals()?;
     let bar =
         indicatif::ProgressBar::with_draw_target(Some(0), indicatif::ProgressDrawTarget::stderr());
     bar.set_style(

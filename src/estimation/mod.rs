@@ -30,7 +30,9 @@ use crate::sensors::SensorSuite;
 
 pub use encoder::{EncoderEstimator, Truth};
 pub use mems::{MemsEstimator, MemsKfEstimator};
-pub use types::{EstimationScene, Estimator, EstimatorInput, EstimatorKind, JointEstimate};
+pub use types::{
+    EstimationScene, Estimator, EstimatorInput, EstimatorKind, Fallback, HealthScene, JointEstimate,
+};
 
 /// Builds an estimator by name; a refusal names `estimation.estimators`.
 pub fn build(

@@ -78,6 +78,69 @@ pub struct EstimationScene {
     /// Predict the MEMS estimates forward over the sensors' known delay (the gyro's anti-alias
     /// group delay plus the transport latency): q += q̇ τ + q̈ τ²/2, q̇ += q̈ τ.
     pub lag_compensation: bool,
+    /// The health monitor's thresholds (see [`HealthScene`]).
+    pub health: HealthScene,
+    /// What the loop does once the fed-back estimator is flagged (latched to the run's end).
+    pub fallback: Fallback,
+}
+
+/// What the loop does when the fed-back estimator's health flag rises.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fallback {
+    /// Feed back the `encoder` estimator (it must be among the estimators).
+    #[default]
+    Encoder,
+    /// Close every valve: the boom holds where it is.
+    Hold,
+    /// Go on with the flagged estimate.
+    None,
+}
+
+/// The health monitor of `[estimation.health]` (on in scenes with faults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HealthScene {
+    /// Monitor and add the health columns; default: when the scene has `[[faults]]`.
+    pub enabled: Option<bool>,
+    /// An estimator whose newest data is older than this is flagged (s); default 2.5 chip
+    /// sample periods, at least 10 ms.
+    pub max_age_s: Option<f64>,
+    /// A chip whose frames are bit-identical on every axis this many times in a row is
+    /// frozen (50 ms at 500 Hz; the SCC1300 model's quantised output repeats at most 4 times
+    /// in a row on the default path).
+    pub frozen_samples: usize,
+    /// A MEMS angle this far from the encoder's (rad) for `consistency_s` is flagged (the
+    /// default path's largest disagreement after the first second is 0.004 rad, seeds 1–3).
+    pub consistency_rad: f64,
+    pub consistency_s: f64,
+    /// A fed-back angle this far from its reference (rad) for `tracking_s` raises the tracking
+    /// alarm (the default path's largest is 0.082 rad, seeds 1–3).
+    pub tracking_rad: f64,
+    pub tracking_s: f64,
+    /// A spool further than this from its command (normalised) for `spool_error_s` raises
+    /// the valve alarm (the default path's largest is 0.012, at the loop's engagement).
+    pub spool_error: f64,
+    pub spool_error_s: f64,
+    /// The checks start after this (s): the bias calibration and the first estimates settle.
+    pub arm_s: f64,
+}
+
+impl Default for HealthScene {
+    fn default() -> Self {
+        HealthScene {
+            enabled: None,
+            max_age_s: None,
+            frozen_samples: 25,
+            consistency_rad: 0.02,
+            consistency_s: 0.05,
+            tracking_rad: 0.1,
+            tracking_s: 0.2,
+            spool_error: 0.05,
+            spool_error_s: 0.05,
+            arm_s: 1.0,
+        }
+    }
 }
 
 impl Default for EstimationScene {
@@ -90,6 +153,8 @@ impl Default for EstimationScene {
             complementary_tau_s: 2.0,
             bias_calibration_s: 0.4,
             lag_compensation: true,
+            health: HealthScene::default(),
+            fallback: Fallback::default(),
         }
     }
 }

@@ -1,5 +1,5 @@
-//! `boomlab bench`: a scene's speed as a real-time factor, headless (no sink), keeping the rows
-//! (as `boomlab run --no-record` does), or also streaming them to a Rerun file.
+//! `boomlab bench`: a scene's speed as a real-time factor, headless (no sink), writing the
+//! outputs as `boomlab run --no-record` does, or also streaming them to a Rerun file.
 
 use std::time::Instant;
 
@@ -7,11 +7,11 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::estimation::EstimatorKind;
-use crate::experiments::toolkit::outputs::check_row_memory;
+use crate::experiments::toolkit::outputs::run_loaded;
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
-use crate::telemetry::{NullSink, Recording};
-use crate::viz::{self, RecordOptions, RerunSink, Scenery};
+use crate::telemetry::NullSink;
+use crate::viz::{self, RecordOptions};
 
 /// What the timed runs write to.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -20,10 +20,10 @@ pub enum BenchSink {
     /// Nothing: no rows are built.
     #[default]
     Null,
-    /// The rows kept in memory, as `boomlab run --no-record` does before writing the CSV.
+    /// The outputs streamed to files (in the temp folder) as `boomlab run --no-record` writes
+    /// them: `telemetry.csv`, `sensors.csv`, `summary.json`.
     Rows,
-    /// The rows kept and streamed to a Rerun `.rrd` file (in the temp folder), as `boomlab run`
-    /// does by default.
+    /// The same and the Rerun `.rrd` file, as `boomlab run` does by default.
     Rerun,
 }
 
@@ -67,40 +67,36 @@ pub fn bench(
     let (mut steps, mut sim_time) = (0, 0.0);
     for _ in 0..repeats {
         let mut sim = Sim::new(&scene, model.clone())?;
-        if sink != BenchSink::Null {
-            check_row_memory(source, &sim)?;
-        }
         match sink {
             BenchSink::Null => {
                 let start = Instant::now();
                 sim.run(&mut NullSink)?;
                 walls.push(start.elapsed().as_secs_f64());
             }
-            BenchSink::Rows => {
-                let start = Instant::now();
-                let mut rec = Recording::default();
-                sim.run(&mut rec)?;
-                walls.push(start.elapsed().as_secs_f64());
-            }
-            BenchSink::Rerun => {
-                let path =
-                    std::env::temp_dir().join(format!("boomlab-bench-{}.rrd", std::process::id()));
-                let start = Instant::now();
-                let opts = RecordOptions {
-                    save: Some(path.clone()),
+            BenchSink::Rows | BenchSink::Rerun => {
+                // What `boomlab run` does, into a folder of the temp dir removed afterwards.
+                let dir =
+                    std::env::temp_dir().join(format!("boomlab-bench-{}", std::process::id()));
+                std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+                let record = RecordOptions {
+                    save: (sink == BenchSink::Rerun).then(|| viz::default_rrd_path(&dir)),
                     ..Default::default()
                 };
-                let (stream, errors) = viz::open_stream(&scene.name, &opts);
-                let Some(stream) = stream else {
-                    return Err(Error::Recording(errors.join("; ")));
-                };
-                let control_hz = scene.rates.control_hz;
-                let mut rs = RerunSink::new(stream, Scenery::of(&sim), control_hz, false);
-                sim.run(&mut rs)?;
-                rs.finish()?;
-                drop(rs);
+                let start = Instant::now();
+                let outcome = run_loaded(&mut sim, dir.clone(), &record);
                 walls.push(start.elapsed().as_secs_f64());
-                let _ = std::fs::remove_file(&path);
+                let _ = std::fs::remove_dir_all(&dir);
+                let failures: Vec<String> = outcome
+                    .sink_errors
+                    .into_iter()
+                    .chain(outcome.write_errors)
+                    .collect();
+                if let Some(e) = outcome.error {
+                    return Err(e);
+                }
+                if !failures.is_empty() {
+                    return Err(Error::Outputs(failures));
+                }
             }
         }
         steps = sim.physics_steps();

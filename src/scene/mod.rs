@@ -2,6 +2,7 @@
 //! inputs). Every table denies unknown keys; every field has a documented default except `seed`.
 //! `--set KEY=VALUE` overrides any field by its dotted path before the scene is checked.
 
+pub mod faults;
 mod overrides;
 mod source;
 mod validate;
@@ -82,6 +83,9 @@ pub struct Scene {
     pub wire: Option<crate::control::wire::WireScene>,
     #[serde(default)]
     pub output: Output,
+    /// Faults on the machine (`[[faults]]`; see [`faults::FaultScene`]).
+    #[serde(default)]
+    pub faults: Vec<faults::FaultScene>,
 }
 
 /// A compliant joint's lumped mode, as a frequency and a damping ratio. Both are *clamped*

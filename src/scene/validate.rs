@@ -13,7 +13,69 @@ impl Scene {
         self.validate_hydraulics()?;
         self.validate_actuators(model)?;
         self.validate_ripple(model)?;
-        self.validate_loops(model)
+        self.validate_loops(model)?;
+        self.validate_faults(model)
+    }
+
+    /// Checks the faults and the health monitor's settings.
+    fn validate_faults(&self, model: &MachineModel) -> std::result::Result<(), Invalid> {
+        use super::faults::FaultKind;
+        super::faults::validate(&self.faults, model, &self.sensors)?;
+        let actuated = self.actuators_resolved(model);
+        for (i, f) in self.faults.iter().enumerate() {
+            let needs_cylinder = matches!(
+                f.kind,
+                FaultKind::SpoolStuck | FaultKind::SpoolSlow | FaultKind::SealLeak
+            );
+            if let (true, Some(t)) = (needs_cylinder, &f.target) {
+                if !actuated.iter().any(|a| &a.0 == t) {
+                    return Err(Invalid::at(
+                        format!("faults.{i}.target"),
+                        format!("joint `{t}` has no valve-controlled cylinder"),
+                    ));
+                }
+            }
+            if f.kind == FaultKind::EncoderLoss && !self.sensors.enabled {
+                return Err(Invalid::at(
+                    format!("faults.{i}.kind"),
+                    "an `encoder_loss` needs the sensors (sensors.enabled = false)",
+                ));
+            }
+        }
+        let h = &self.estimation.health;
+        if let Some(a) = h.max_age_s {
+            Invalid::positive_finite(a, "estimation.health.max_age_s")?;
+        }
+        for (v, f) in [
+            (h.consistency_rad, "consistency_rad"),
+            (h.consistency_s, "consistency_s"),
+            (h.tracking_rad, "tracking_rad"),
+            (h.tracking_s, "tracking_s"),
+            (h.spool_error, "spool_error"),
+            (h.spool_error_s, "spool_error_s"),
+        ] {
+            Invalid::positive_finite(v, format!("estimation.health.{f}"))?;
+        }
+        Invalid::non_negative(h.arm_s, "estimation.health.arm_s")?;
+        if h.frozen_samples < 2 {
+            return Err(Invalid::at(
+                "estimation.health.frozen_samples",
+                format!("must be at least 2, got {}", h.frozen_samples),
+            ));
+        }
+        let monitored = h.enabled.unwrap_or(!self.faults.is_empty());
+        if monitored && self.estimation.fallback == crate::estimation::Fallback::Encoder {
+            let sensors = self.sensors.enabled;
+            let chips = !self.sensors.chips(model).is_empty();
+            let kinds = self.estimation.resolved(chips, sensors);
+            if !kinds.contains(&crate::estimation::EstimatorKind::Encoder) {
+                return Err(Invalid::at(
+                    "estimation.fallback",
+                    "`encoder` needs the `encoder` estimator among estimation.estimators (or set fallback = \"hold\" or \"none\")",
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Checks name, rates and initial pose.

@@ -554,7 +554,8 @@ impl SensorSuite {
     /// specific force is a + α × d + ω × (ω × d) − g at its offset d in the body, turned into
     /// the chip's axes: the same quantity as [`SensorSuite::ideal_reading`] (equal to
     /// rounding; tested).
-    pub fn sample_mems(&mut self, motions: &[BodyMotion], g_w: &Vector3<f64>, step: u64) {
+    /// Returns whether the chips were sampled.
+    pub fn sample_mems(&mut self, motions: &[BodyMotion], g_w: &Vector3<f64>, step: u64) -> bool {
         for &b in &self.chip_bodies {
             let m = &motions[b];
             let r_bw = m
@@ -584,7 +585,7 @@ impl SensorSuite {
         }));
         self.hist.push_back(now);
         if !step.is_multiple_of(self.steps_per_sample as u64) {
-            return;
+            return false;
         }
         let entry_dt = self.hist_stride as f64 * self.physics_dt;
         let newest = self.hist.len() - 1;
@@ -610,6 +611,7 @@ impl SensorSuite {
             let w = Vector3::new(reading[3], reading[4], reading[5]);
             self.measured[i] = c.chip.sample_axes(&f, &w, c.has);
         }
+        true
     }
 
     /// Reads every encoder: its disc's angle (the joint's, or its shaft's behind play and

@@ -37,6 +37,8 @@ pub struct ActuatorSlot {
     /// The velocity-dependent forces' local damping at the last step's (L, v) (N s/m), which
     /// the next step hands to the multibody's implicit joint damping.
     pub damping_n_s_m: f64,
+    /// A stuck spool's position (a fault), held at every physics step.
+    pub stuck_spool: Option<f64>,
 }
 
 impl ActuatorSlot {

@@ -108,6 +108,7 @@ impl Sim {
             dynamics: Default::default(),
             arms: Vec::new(),
             modes_hz: Vec::new(),
+            faults: None,
         };
         sim.q_ref = sim.q[..nj].to_vec();
         if let Some(p) = &scene.path {
@@ -180,6 +181,24 @@ impl Sim {
         sim.estimator_kinds = kinds;
         sim.estimates = vec![vec![JointEstimate::default(); nj]; sim.estimators.len()];
         sim.control = sim.build_control()?;
+        if scene
+            .estimation
+            .health
+            .enabled
+            .unwrap_or(!scene.faults.is_empty())
+        {
+            let joints: Vec<String> = sim.model.joints.iter().map(|j| j.name.clone()).collect();
+            sim.faults = Some(Box::new(super::faults::FaultRuntime::new(
+                &scene.faults,
+                &scene.estimation.health,
+                scene.estimation.fallback,
+                sim.sensors.as_ref(),
+                &joints,
+                &sim.estimator_kinds,
+                &sim.actuators,
+                scene.seed,
+            )));
+        }
         sim.position_readings = vec![0.0; sim.positions.len()];
         sim.update_reference();
         sim.columns = sim.make_columns();
@@ -561,6 +580,7 @@ fn place_actuators(
             p_base_w: Vector3::zeros(),
             p_rod_w: Vector3::zeros(),
             damping_n_s_m: 0.0,
+            stuck_spool: None,
         });
     }
     Ok(actuators)

@@ -11,6 +11,7 @@
 
 mod actuator;
 mod build;
+pub mod faults;
 mod rows;
 mod step;
 
@@ -99,6 +100,9 @@ pub struct Sim {
     arms: Vec<f64>,
     /// Machines with compliant joints: the linearised modes at the initial equilibrium (Hz).
     modes_hz: Vec<f64>,
+    /// The scene's faults and the health monitor (scenes with `[[faults]]` or
+    /// `estimation.health.enabled`).
+    faults: Option<Box<faults::FaultRuntime>>,
 }
 
 impl Sim {
@@ -316,6 +320,9 @@ impl Sim {
         let n = self.model.joints.len();
         if let Some(s) = &mut self.sensors {
             s.read_encoders(&self.q[..n]);
+            if let Some(f) = &mut self.faults {
+                f.receive_encoders(self.t_s, s);
+            }
         }
         let input = EstimatorInput {
             dt: 1.0 / self.scene.rates.control_hz,
@@ -328,9 +335,37 @@ impl Sim {
         for (e, out) in self.estimators.iter_mut().zip(self.estimates.iter_mut()) {
             e.update(&input, out);
         }
-        if let Some(est) = self.estimates.get(self.feedback_index) {
+        let mut feedback = self.feedback_index;
+        if let Some(f) = &mut self.faults {
+            let encoders = self
+                .sensors
+                .as_ref()
+                .map_or(&[][..], |s| &s.encoder_angles[..]);
+            let q_ref = (self.path.is_some() || self.control.is_some()).then_some(&self.q_ref[..]);
+            f.monitor(
+                self.t_s,
+                &self.estimates,
+                encoders,
+                self.feedback_index,
+                &self.fb,
+                q_ref,
+                &self.actuators,
+            );
+            feedback = f.fallback_feedback().unwrap_or(feedback);
+        }
+        if let Some(est) = self.estimates.get(feedback) {
             self.feedback.apply(est, &mut self.fb);
         }
+    }
+
+    /// The faults' reports (empty without faults): when each acted and was flagged.
+    pub fn fault_reports(&self) -> &[crate::telemetry::FaultSummary] {
+        self.faults.as_ref().map_or(&[][..], |f| f.reports())
+    }
+
+    /// Each fault's window [start, end) (s).
+    pub fn fault_windows(&self) -> Vec<(f64, f64)> {
+        self.faults.as_ref().map_or(Vec::new(), |f| f.windows())
     }
 
     /// The tip point (on the last body of the path's plane).
@@ -374,6 +409,9 @@ impl Sim {
                 ),
             ));
         }
+        if let Some(f) = &self.faults {
+            f.apply_hydraulics(self.t_s, &mut self.actuators);
+        }
         self.estimate();
         let mut cmd = std::mem::take(&mut self.cmd);
         cmd.clear();
@@ -400,6 +438,10 @@ impl Sim {
                     cmd[k] = v;
                 }
             }
+        }
+        // The `hold` fallback closes every valve.
+        if self.faults.as_ref().is_some_and(|f| f.holds()) {
+            cmd.fill(0.0);
         }
         // One check of every command, whichever loop set it.
         for (a, &ui) in self.actuators.iter().zip(&cmd) {

@@ -57,6 +57,16 @@ impl Sim {
         if let Some(control) = &self.control {
             c.extend(control.channels().iter().map(|&l| Channel::Loop(l)));
         }
+        if self.faults.is_some() {
+            for &e in &self.estimator_kinds {
+                c.extend([Channel::Health(e), Channel::DataAge(e)]);
+            }
+            c.extend([
+                Channel::Fallback,
+                Channel::TrackingAlarm,
+                Channel::ValveAlarm,
+            ]);
+        }
         Columns::new(c, &joints)
     }
 
@@ -97,6 +107,9 @@ impl Sim {
         }
         if let Some(control) = &self.control {
             control.fill_row(&mut row);
+        }
+        if let Some(f) = &self.faults {
+            f.fill_row(&mut row);
         }
         self.row = row;
     }

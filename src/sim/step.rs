@@ -51,6 +51,10 @@ impl Sim {
                 let mean_rate = (a.length_m - l0) / dt;
                 a.act
                     .step_at(&mut a.state, a.u, l0, mean_rate, dt, substeps, t0);
+                if let Some(x) = a.stuck_spool {
+                    a.state.spool = x;
+                    a.state.spool_rate = 0.0;
+                }
                 (a.force, a.damping_n_s_m) =
                     a.act.force_and_damping(&a.state, a.length_m, a.rate_m_s);
             }
@@ -211,7 +215,11 @@ impl Sim {
                 &self.qdd,
                 &mut self.motions,
             );
-            s.sample_mems(&self.motions, &self.gravity_w, self.physics_steps);
+            if s.sample_mems(&self.motions, &self.gravity_w, self.physics_steps) {
+                if let Some(f) = &mut self.faults {
+                    f.receive_chips(self.t_s, s);
+                }
+            }
         }
     }
 }

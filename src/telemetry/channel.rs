@@ -94,6 +94,13 @@ pub enum Channel {
     Estimate(EstimatorKind, usize, Quantity),
     /// A column of the controller slot (the drive controller's, the wire loop's).
     Loop(LoopChannel),
+    /// Health monitoring (scenes with faults): an estimator's health (1 healthy, 0 flagged)
+    /// and the age of its newest data (s), whether the fallback acts, the tracking alarm.
+    Health(EstimatorKind),
+    DataAge(EstimatorKind),
+    Fallback,
+    TrackingAlarm,
+    ValveAlarm,
 }
 
 impl Channel {
@@ -115,6 +122,11 @@ impl Channel {
                 format!("{}_{}_est_{}", joints[j], q.suffix(), e.name())
             }
             Channel::Loop(c) => c.name().into(),
+            Channel::Health(e) => format!("health_{}", e.name()),
+            Channel::DataAge(e) => format!("age_{}_s", e.name()),
+            Channel::Fallback => "fallback".into(),
+            Channel::TrackingAlarm => "tracking_alarm".into(),
+            Channel::ValveAlarm => "valve_alarm".into(),
         }
     }
 }

@@ -1,17 +1,19 @@
-//! Output at the edge: the loop emits one record per control tick into a [`Sink`]; sinks write
-//! CSV, keep the run in memory, or discard it.
+//! Output at the edge: the loop emits one record per control tick into a [`Sink`]; sinks stream
+//! CSV and the summary's statistics, keep the run in memory, or discard it.
 
-use std::io::Write;
 use std::path::Path;
 
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::estimation::EstimatorKind;
 
 mod channel;
+mod files;
+pub mod stats;
 
 pub use channel::{Channel, Columns, CylinderSignal, Quantity};
+pub use files::{CsvSink, CsvWriter, StatsSink, Tee, FLUSH_EVERY};
+pub use stats::{RunStats, StatsPlan};
 
 /// Receives the telemetry of a run: the column layout once, then one row per control tick.
 pub trait Sink {
@@ -112,27 +114,13 @@ impl Recording {
             .map(|i| self.rows.iter().map(|r| r[i]).collect())
     }
 
-    /// Writes the recording as CSV: a header row, then one row per tick, numbers in Rust's
-    /// shortest round-trip form (so the same run gives the same bytes).
+    /// Writes the recording as CSV (as [`CsvWriter`] streams it).
     pub fn write_csv(&self, path: &Path) -> Result<()> {
-        let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-        let mut w = std::io::BufWriter::new(file);
-        let io = |e: std::io::Error| Error::io(path, e);
-        writeln!(w, "{}", self.columns.join(",")).map_err(io)?;
-        let mut line = String::with_capacity(16 * self.columns.len());
+        let mut w = CsvWriter::create(path, &self.columns)?;
         for row in &self.rows {
-            line.clear();
-            for (i, v) in row.iter().enumerate() {
-                if i > 0 {
-                    line.push(',');
-                }
-                use std::fmt::Write as _;
-                let _ = write!(line, "{v}");
-            }
-            line.push('\n');
-            w.write_all(line.as_bytes()).map_err(io)?;
+            w.row(row)?;
         }
-        w.flush().map_err(io)
+        w.finish()
     }
 }
 
@@ -169,30 +157,13 @@ pub const MAX_ESTIMATE_LAG_S: f64 = 0.1;
 
 /// How well one source estimates a joint's rate and acceleration over a run: the RMS errors,
 /// and the acceleration's error split into its delay and the residual once the delay is taken
-/// out ([`crate::numerics::delay::lag_and_residual`], delays up to 0.1 s).
+/// out ([`crate::numerics::delay::Lag`], delays up to 0.1 s: 50 ticks at 500 Hz).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct EstimateSummary {
     pub qd_err_rms_rad_s: f64,
     pub qdd_err_rms_rad_s2: f64,
     pub qdd_lag_s: f64,
     pub qdd_residual_rms_rad_s2: f64,
-}
-
-impl EstimateSummary {
-    /// From the true and estimated rate and acceleration, sampled every `dt` s.
-    pub fn of(qd: &[f64], qdd: &[f64], qd_est: &[f64], qdd_est: &[f64], dt: f64) -> Option<Self> {
-        let rms = |a: &[f64], b: &[f64]| {
-            (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
-        };
-        let max_shift = (MAX_ESTIMATE_LAG_S / dt).round() as usize;
-        let (lag, residual) = crate::numerics::delay::lag_and_residual(qdd, qdd_est, max_shift)?;
-        Some(EstimateSummary {
-            qd_err_rms_rad_s: rms(qd, qd_est),
-            qdd_err_rms_rad_s2: rms(qdd, qdd_est),
-            qdd_lag_s: lag * dt,
-            qdd_residual_rms_rad_s2: residual,
-        })
-    }
 }
 
 /// e_c over one path segment.
@@ -255,6 +226,29 @@ pub struct Summary {
     /// equilibrium (Hz, ascending).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub modes_hz: Vec<f64>,
+    /// Scenes with faults: each fault, when it acted, when and by what it was flagged, and
+    /// the largest e_c while it acted.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSummary>,
+}
+
+/// A fault's report in `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct FaultSummary {
+    pub kind: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<String>,
+    pub start_s: f64,
+    /// None: to the end of the run.
+    pub end_s: Option<f64>,
+    /// The first tick while it acted at which a monitor flagged something, and what.
+    pub flagged_at_s: Option<f64>,
+    pub flagged_by: Option<String>,
+    /// flagged_at_s − start_s.
+    pub detection_delay_s: Option<f64>,
+    /// The largest e_c while it acted (path scenes; filled from the run's statistics).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_c_max_m: Option<f64>,
 }
 
 /// A compliant joint's spring, as built, and its deflection over the run.
@@ -275,130 +269,9 @@ pub struct ComplianceSummary {
 }
 
 impl Summary {
-    /// e_c per segment, for segments [t0, t1) given as boundaries.
-    pub fn segments_from(rec: &Recording, bounds: &[(f64, f64)]) -> Vec<SegmentSummary> {
-        let (Some(ie), Some(it)) = (
-            rec.channel(Channel::TrackingError),
-            rec.channel(Channel::Time),
-        ) else {
-            return Vec::new();
-        };
-        bounds
-            .iter()
-            .map(|&(t0, t1)| {
-                let e: Vec<f64> = rec
-                    .rows
-                    .iter()
-                    .filter(|r| r[it] >= t0 && r[it] < t1)
-                    .map(|r| r[ie])
-                    .collect();
-                SegmentSummary {
-                    t_start_s: t0,
-                    t_end_s: t1,
-                    e_c_max_m: e.iter().copied().fold(0.0, f64::max),
-                    e_c_rms_m: (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64)
-                        .sqrt(),
-                }
-            })
-            .collect()
-    }
-
     /// (max, RMS) of the `e_c` column, if the run tracked a path.
     pub fn e_c_from(rec: &Recording) -> (Option<f64>, Option<f64>) {
-        let Some(i) = rec.channel(Channel::TrackingError) else {
-            return (None, None);
-        };
-        if rec.rows.is_empty() {
-            return (None, None);
-        }
-        let max = rec.rows.iter().map(|r| r[i]).fold(0.0, f64::max);
-        let rms =
-            (rec.rows.iter().map(|r| r[i] * r[i]).sum::<f64>() / rec.rows.len() as f64).sqrt();
-        (Some(max), Some(rms))
-    }
-
-    /// Joint figures from a recording's joint channels; `joints` are the model's joint names.
-    pub fn joints_from(
-        rec: &Recording,
-        joints: &[String],
-    ) -> std::collections::BTreeMap<String, JointSummary> {
-        let mut out = std::collections::BTreeMap::new();
-        let max_abs = |ch: Channel| -> Option<f64> {
-            rec.channel(ch)
-                .map(|i| rec.rows.iter().map(|r| r[i].abs()).fold(0.0, f64::max))
-        };
-        let max = |ch: Channel| -> Option<f64> {
-            rec.channel(ch).map(|i| {
-                rec.rows
-                    .iter()
-                    .map(|r| r[i])
-                    .fold(f64::NEG_INFINITY, f64::max)
-            })
-        };
-        let col = |ch: Channel| rec.try_series(ch);
-        let dt = match (col(Channel::Time), rec.rows.len()) {
-            (Some(t), n) if n > 1 => (t[n - 1] - t[0]) / (n - 1) as f64,
-            _ => 0.0,
-        };
-        for (jn, j) in joints.iter().enumerate() {
-            let q = col(Channel::Joint(jn, Quantity::Q));
-            let Some(q) = q.filter(|q| !q.is_empty()) else {
-                continue;
-            };
-            let q_err: Option<Vec<f64>> = rec
-                .channel(Channel::Reference(jn))
-                .map(|i| rec.rows.iter().zip(&q).map(|(r, qv)| r[i] - qv).collect());
-            let cyl = |s| Channel::Cylinder(jn, s);
-            let mut estimates = std::collections::BTreeMap::new();
-            if let (Some(qd), Some(qdd)) = (
-                col(Channel::Joint(jn, Quantity::Qd)),
-                col(Channel::Joint(jn, Quantity::Qdd)),
-            ) {
-                let sources = EstimatorKind::ALL
-                    .iter()
-                    .map(|&e| {
-                        (
-                            e.name(),
-                            Channel::Estimate(e, jn, Quantity::Qd),
-                            Channel::Estimate(e, jn, Quantity::Qdd),
-                        )
-                    })
-                    .chain([(
-                        "feedback",
-                        Channel::FedBack(jn, Quantity::Qd),
-                        Channel::FedBack(jn, Quantity::Qdd),
-                    )]);
-                for (name, cqd, cqdd) in sources {
-                    if let (Some(a), Some(b)) = (col(cqd), col(cqdd)) {
-                        if let Some(s) = EstimateSummary::of(&qd, &qdd, &a, &b, dt) {
-                            estimates.insert(name.to_string(), s);
-                        }
-                    }
-                }
-            }
-            out.insert(
-                j.clone(),
-                JointSummary {
-                    q_start_rad: q[0],
-                    q_end_rad: *q.last().unwrap(),
-                    q_min_rad: q.iter().copied().fold(f64::INFINITY, f64::min),
-                    q_max_rad: q.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                    qd_max_abs_rad_s: max_abs(Channel::Joint(jn, Quantity::Qd)).unwrap_or(0.0),
-                    u_max_abs: max_abs(cyl(CylinderSignal::Command)),
-                    pa_max_pa: max(cyl(CylinderSignal::PressureA)),
-                    pb_max_pa: max(cyl(CylinderSignal::PressureB)),
-                    cyl_force_max_abs_n: max_abs(cyl(CylinderSignal::Force)),
-                    q_err_max_rad: q_err
-                        .as_ref()
-                        .map(|e| e.iter().fold(0.0, |m, v| f64::max(m, v.abs()))),
-                    q_err_rms_rad: q_err
-                        .as_ref()
-                        .map(|e| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt()),
-                    estimates,
-                },
-            );
-        }
-        out
+        RunStats::of(StatsPlan::default(), rec).e_c()
     }
 
     pub fn write(&self, path: &Path) -> Result<()> {

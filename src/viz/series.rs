@@ -92,6 +92,31 @@ pub fn telemetry_series(ch: &Channel, joints: &[String]) -> Option<Series> {
             )
         }
         Channel::TrackingError => s("plots/e_c/e_c".into(), 1.0, "e_c".into()),
+        Channel::Health(e) => s(
+            format!("plots/health/healthy/{}", entity_name(e.name())),
+            1.0,
+            format!("{} healthy", e.name()),
+        ),
+        Channel::DataAge(e) => s(
+            format!("plots/health/data_age/{}", entity_name(e.name())),
+            1.0,
+            format!("{} data age", e.name()),
+        ),
+        Channel::Fallback => s(
+            "plots/health/fallback/fallback".into(),
+            1.0,
+            "fallback".into(),
+        ),
+        Channel::TrackingAlarm => s(
+            "plots/health/alarms/tracking".into(),
+            1.0,
+            "tracking alarm".into(),
+        ),
+        Channel::ValveAlarm => s(
+            "plots/health/alarms/valve".into(),
+            1.0,
+            "valve alarm".into(),
+        ),
         Channel::Energy => s("plots/energy/mechanical".into(), 1.0, "energy".into()),
         Channel::TipX | Channel::TipY | Channel::TipXRef | Channel::TipYRef => {
             let axis = if matches!(ch, Channel::TipX | Channel::TipXRef) {

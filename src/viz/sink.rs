@@ -5,18 +5,20 @@ use rerun::RecordingStream;
 use super::scenery::Scenery;
 use super::stream::{Msg, Streamer};
 use crate::error::{Error, Result};
-use crate::telemetry::{Columns, Recording, Sink};
+use crate::telemetry::{Columns, Sink};
 
-/// Streams a run to Rerun and keeps its rows (for the CSV files). The chunks are built and
-/// sent on a worker thread, so that on a machine with a second core the simulation does not
-/// wait for them; the rows reach the worker in blocks of simulated time.
+/// Streams a run to Rerun. The chunks are built and sent on a worker thread, so that on a
+/// machine with a second core the simulation does not wait for them; the rows reach the worker
+/// in blocks of simulated time, at most [`RerunSink::QUEUE`] blocks ahead of it (so that a long
+/// run's memory stays bounded when encoding is slower than simulating).
 pub struct RerunSink {
-    /// The rows, as a plain [`Recording`] keeps them.
-    pub recording: Recording,
-    tx: Option<std::sync::mpsc::Sender<Msg>>,
+    tx: Option<std::sync::mpsc::SyncSender<Msg>>,
     worker: Option<std::thread::JoinHandle<(RecordingStream, Result<()>)>>,
-    flushed: usize,
-    sensors_flushed: usize,
+    /// Rows and sensor rows not sent yet.
+    rows: Vec<Vec<f64>>,
+    sensor_rows: Vec<Vec<f64>>,
+    /// Rows received so far.
+    received: usize,
     chunk_rows: usize,
 }
 
@@ -26,6 +28,8 @@ impl RerunSink {
     pub const CHUNK_S: f64 = 4.0;
     /// The same for a live viewer (`--spawn`, `--connect`): its latency.
     pub const LIVE_CHUNK_S: f64 = 0.25;
+    /// Blocks of rows that may wait for the worker.
+    pub const QUEUE: usize = 4;
 
     /// A sink whose rows go out every [`Self::CHUNK_S`], or every [`Self::LIVE_CHUNK_S`] if
     /// `live`.
@@ -35,7 +39,7 @@ impl RerunSink {
         } else {
             Self::CHUNK_S
         };
-        let (tx, rx) = std::sync::mpsc::channel::<Msg>();
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Msg>(Self::QUEUE);
         let mut streamer = Streamer {
             rec,
             scenery,
@@ -60,11 +64,11 @@ impl RerunSink {
             })
             .expect("spawn the recording thread");
         RerunSink {
-            recording: Recording::default(),
             tx: Some(tx),
             worker: Some(worker),
-            flushed: 0,
-            sensors_flushed: 0,
+            rows: Vec::new(),
+            sensor_rows: Vec::new(),
+            received: 0,
             chunk_rows: ((chunk_s * control_hz).round() as usize).max(1),
         }
     }
@@ -78,25 +82,16 @@ impl RerunSink {
 
     /// Hands the rows not sent yet to the worker.
     pub fn flush(&mut self) {
-        // (The rows may have been taken out of `recording` after a flush: nothing is left.)
-        let rows = self
-            .recording
-            .rows
-            .get(self.flushed..)
-            .unwrap_or(&[])
-            .to_vec();
-        self.flushed = self.recording.rows.len();
-        let sensor_rows = match &self.recording.sensors {
-            Some(s) => {
-                let r = s.rows.get(self.sensors_flushed..).unwrap_or(&[]).to_vec();
-                self.sensors_flushed = s.rows.len();
-                r
-            }
-            None => Vec::new(),
-        };
-        if !rows.is_empty() || !sensor_rows.is_empty() {
+        if !self.rows.is_empty() || !self.sensor_rows.is_empty() {
+            let rows = std::mem::take(&mut self.rows);
+            let sensor_rows = std::mem::take(&mut self.sensor_rows);
             self.send(Msg::Rows(rows, sensor_rows));
         }
+    }
+
+    /// Rows received so far (the run's control ticks).
+    pub fn rows_received(&self) -> usize {
+        self.received
     }
 
     /// Logs a message on the `events` entity at simulated time `t_s` (the error that stopped a
@@ -130,23 +125,23 @@ impl Drop for RerunSink {
 
 impl Sink for RerunSink {
     fn begin(&mut self, columns: &Columns) -> Result<()> {
-        self.recording.begin(columns)?;
         self.send(Msg::Begin(columns.clone()));
         Ok(())
     }
     fn row(&mut self, values: &[f64]) -> Result<()> {
-        self.recording.row(values)?;
-        if self.recording.rows.len() - self.flushed >= self.chunk_rows {
+        self.rows.push(values.to_vec());
+        self.received += 1;
+        if self.rows.len() >= self.chunk_rows {
             self.flush();
         }
         Ok(())
     }
-    fn begin_sensors(&mut self, columns: &[String]) -> Result<()> {
-        self.recording.begin_sensors(columns)?;
+    fn begin_sensors(&mut self, _columns: &[String]) -> Result<()> {
         self.send(Msg::BeginSensors);
         Ok(())
     }
     fn sensor_row(&mut self, values: &[f64]) -> Result<()> {
-        self.recording.sensor_row(values)
+        self.sensor_rows.push(values.to_vec());
+        Ok(())
     }
 }

@@ -1,50 +1,66 @@
 //! Run outputs: the summary of a run and its files (shared by `run`, `compare` and `bench`).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
-use crate::error::{Error, Invalid, Result};
-use crate::experiments::toolkit::path::stability;
-use crate::scene::SceneSource;
+use crate::error::{Error, Result};
 use crate::sim::Sim;
-use crate::telemetry::{Channel, ComplianceSummary, Quantity, Recording, Summary};
+use crate::telemetry::stats::Deflection;
+use crate::telemetry::{
+    ComplianceSummary, CsvSink, FaultSummary, Recording, RunStats, Sink, StatsPlan, StatsSink,
+    Summary, Tee,
+};
+use crate::viz::{self, RecordOptions, RerunSink, Scenery};
 
-/// The memory the rows of one run may take (bytes): a quarter of a 24 GB machine's memory.
-pub const MAX_ROW_BYTES: f64 = 6e9;
-
-/// Refuses a run whose rows, kept in memory until they are written, would take more than
-/// [`MAX_ROW_BYTES`].
-pub fn check_row_memory(source: &SceneSource, sim: &Sim) -> Result<()> {
-    let scene = sim.scene();
-    let columns = sim.columns().len() + sim.sensor_columns().len();
-    let bytes = sim.total_ticks() as f64 * columns as f64 * std::mem::size_of::<f64>() as f64;
-    if bytes > MAX_ROW_BYTES {
-        return Err(Error::scene(
-            &source.path,
-            Invalid::at(
-                "duration_s",
-                format!(
-                "{} s at {} Hz keeps {} rows of {columns} columns ({:.1} GB) in memory, more than the {:.0} GB a run may use; shorten the run or lower rates.control_hz",
-                scene.duration_s,
-                scene.rates.control_hz,
-                sim.total_ticks(),
-                bytes / 1e9,
-                MAX_ROW_BYTES / 1e9
-            ),
-            ),
-        ));
+/// What a run's statistics need of its simulation: the joints, the path's segments and, for a
+/// closed-loop path run, the actuated joints of the stability test.
+pub fn stats_plan(sim: &Sim) -> StatsPlan {
+    let closed_loop = sim.path().is_some() && !sim.actuators().is_empty();
+    StatsPlan {
+        joints: sim.model().joints.iter().map(|j| j.name.clone()).collect(),
+        flex: sim.model().flex.len(),
+        actuated: if closed_loop {
+            sim.actuators().iter().map(|a| a.joint).collect()
+        } else {
+            Vec::new()
+        },
+        control_hz: sim.scene().rates.control_hz,
+        segments: sim
+            .path()
+            .map(|p| {
+                let mut t0 = p.start_s;
+                p.durations
+                    .iter()
+                    .map(|d| {
+                        let b = (t0, t0 + d);
+                        t0 += d;
+                        b
+                    })
+                    .collect()
+            })
+            .unwrap_or_default(),
+        windows: sim.fault_windows(),
     }
-    Ok(())
 }
 
-/// `summary.json` of a finished (or stopped) simulation: `result` is how `Sim::run` ended,
-/// `wall_s` the wall time it took.
+/// `summary.json` of a finished (or stopped) simulation whose rows were kept.
 pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: f64) -> Summary {
+    summarize_stats(
+        sim,
+        &RunStats::of(stats_plan(sim), recording),
+        result,
+        wall_s,
+    )
+}
+
+/// `summary.json` of a finished (or stopped) simulation from its rows' statistics
+/// ([`stats_plan`]); `result` is how `Sim::run` ended, `wall_s` the wall time it took.
+pub fn summarize_stats(sim: &Sim, stats: &RunStats, result: &Result<()>, wall_s: f64) -> Summary {
     let sim_time = sim.time_s();
-    let e_c = Summary::e_c_from(recording);
+    let e_c = stats.e_c();
     let drive = sim.drive_outcome();
-    let joints: Vec<String> = sim.model().joints.iter().map(|j| j.name.clone()).collect();
     let closed_loop = (sim.path().is_some() && !sim.actuators().is_empty())
-        .then(|| stability(sim, recording, result));
+        .then(|| stats.stability(result.is_ok()));
     Summary {
         scene: sim.scene().name.clone(),
         seed: sim.scene().seed,
@@ -62,67 +78,60 @@ pub fn summarize(sim: &Sim, recording: &Recording, result: &Result<()>, wall_s: 
         }
         .into(),
         error: result.as_ref().err().map(|e| e.to_string()),
-        control_ticks: recording.rows.len(),
+        control_ticks: stats.rows(),
         physics_steps: sim.physics_steps(),
         e_c_max_m: e_c.0,
         e_c_rms_m: e_c.1,
         stable: closed_loop.map(|s| s.stable),
         u_chatter_max: closed_loop.map(|s| s.chatter_max),
         saturated_fraction: closed_loop.map(|s| s.saturated_fraction),
-        segments: sim
-            .path()
-            .map(|p| {
-                let mut t0 = p.start_s;
-                let bounds: Vec<(f64, f64)> = p
-                    .durations
-                    .iter()
-                    .map(|d| {
-                        let b = (t0, t0 + d);
-                        t0 += d;
-                        b
-                    })
-                    .collect();
-                Summary::segments_from(recording, &bounds)
-            })
-            .unwrap_or_default(),
-        joints: Summary::joints_from(recording, &joints),
+        segments: stats.segments(),
+        joints: stats.joints(),
         final_error_m: drive.map(|d| d.ref_position_m - d.set_point_m),
         compensation: drive.map(|d| if d.compensation { "on" } else { "off" }.into()),
         h_a_m_s: drive.map(|d| d.h_a),
         h_b_m_s: drive.map(|d| d.h_b),
         corrected_set_point_m: drive.map(|d| d.corrected_set_point_m),
-        compliance: compliance_summary(sim, recording),
+        compliance: compliance_summary(sim, stats),
         modes_hz: sim.modes_hz().to_vec(),
+        faults: sim
+            .fault_reports()
+            .iter()
+            .zip(stats.window_e_c_max())
+            .map(|(r, e)| FaultSummary {
+                e_c_max_m: e,
+                ..r.clone()
+            })
+            .collect(),
     }
 }
 
-/// Each compliant joint's spring and its deflection over the recorded rows.
+/// Each compliant joint's spring and its deflection over the rows.
 fn compliance_summary(
     sim: &Sim,
-    recording: &Recording,
+    stats: &RunStats,
 ) -> std::collections::BTreeMap<String, ComplianceSummary> {
     let nj = sim.model().joints.len();
     sim.compliance_modes()
         .into_iter()
         .enumerate()
         .map(|(i, (name, stiffness, damping, f, zeta))| {
-            let q = recording
-                .try_series(Channel::Joint(nj + i, Quantity::Q))
-                .unwrap_or_default();
-            let (lo, hi) = q
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                    (a.min(v), b.max(v))
-                });
-            let initial = q.first().copied().unwrap_or(sim.coords().0[nj + i]);
+            let d = stats.deflection(i).unwrap_or_else(|| {
+                let q = sim.coords().0[nj + i];
+                Deflection {
+                    initial: q,
+                    max_abs: q.abs(),
+                    range: 0.0,
+                }
+            });
             let summary = ComplianceSummary {
                 stiffness,
                 damping,
                 clamped_frequency_hz: f,
                 damping_ratio: zeta,
-                deflection_initial: initial,
-                deflection_max_abs: q.iter().fold(initial.abs(), |m, v| m.max(v.abs())),
-                deflection_range: if q.is_empty() { 0.0 } else { hi - lo },
+                deflection_initial: d.initial,
+                deflection_max_abs: d.max_abs,
+                deflection_range: d.range,
             };
             (name, summary)
         })
@@ -156,4 +165,72 @@ pub fn write_outputs_all(dir: &Path, recording: &Recording, summary: &Summary) -
     }
     keep(summary.write(&dir.join("summary.json")));
     errors
+}
+
+/// What a run produced.
+pub struct RunOutcome {
+    pub out_dir: PathBuf,
+    pub summary: Summary,
+    /// Whether the run wrote `sensors.csv`.
+    pub has_sensors: bool,
+    /// The error that stopped the simulation, if any (the outputs are written regardless).
+    pub error: Option<Error>,
+    /// The `.rrd` file written, if any.
+    pub rrd: Option<PathBuf>,
+    /// Rerun sinks that were asked for but could not be used (the run went on without them).
+    pub sink_errors: Vec<String>,
+    /// Output files that could not be written (the others were).
+    pub write_errors: Vec<String>,
+}
+
+/// Runs a built simulation with the Rerun sinks of `record` (none: no recording) and writes
+/// its outputs into `out_dir` (which exists) as the run goes: `telemetry.csv` and
+/// `sensors.csv` row by row, the `.rrd` in blocks, `summary.json` at the end, however the run
+/// ended. A file that cannot be written stops the run with an error naming it; the others are
+/// still finished.
+pub fn run_loaded(sim: &mut Sim, out_dir: PathBuf, record: &RecordOptions) -> RunOutcome {
+    let scene = sim.scene().clone();
+    let (stream, mut sink_errors) = viz::open_stream(&scene.name, record);
+    let rrd = stream
+        .as_ref()
+        .and(record.save.clone())
+        .filter(|p| p.exists());
+    let live = record.spawn || record.connect.is_some();
+    let mut stats = StatsSink::new(stats_plan(sim));
+    let mut csv = CsvSink::new(&out_dir);
+    let mut rerun =
+        stream.map(|s| RerunSink::new(s, Scenery::of(sim), scene.rates.control_hz, live));
+    let start = Instant::now();
+    let result = {
+        let mut sinks: Vec<&mut dyn Sink> = vec![&mut stats];
+        if let Some(r) = rerun.as_mut() {
+            sinks.push(r);
+        }
+        sinks.push(&mut csv);
+        sim.run(&mut Tee(sinks))
+    };
+    if let (Err(e), Some(r)) = (&result, rerun.as_mut()) {
+        r.note_error(sim.time_s(), &e.to_string());
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let mut write_errors = csv.finish();
+    let summary = summarize_stats(sim, &stats.into_stats(), &result, wall);
+    if let Err(e) = summary.write(&out_dir.join("summary.json")) {
+        write_errors.push(e.to_string());
+    }
+    // Finalise the recording after an error too, so that it is valid up to there.
+    if let Some(sink) = rerun.as_mut() {
+        if let Err(e) = sink.finish() {
+            sink_errors.push(e.to_string());
+        }
+    }
+    RunOutcome {
+        out_dir,
+        summary,
+        has_sensors: csv.has_sensors(),
+        error: result.err(),
+        rrd,
+        sink_errors,
+        write_errors,
+    }
 }

@@ -8,18 +8,11 @@ use crate::control::presets::GainPreset;
 use crate::error::Result;
 use crate::estimation::EstimatorKind;
 use crate::model::MachineModel;
-use crate::numerics::chatter::chatter;
 use crate::scene::Scene;
 use crate::sim::Sim;
-use crate::telemetry::{Channel, CylinderSignal, Quantity, Recording};
+use crate::telemetry::{Channel, CylinderSignal, Recording, RunStats, StatsPlan};
 
-/// Valve-command chatter above which a loop counts as oscillating (a fraction of full command).
-///
-/// A P loop tracking the default path has 3e-4; the sensor noise that passes into a state-feedback
-/// command (Ka times the acceleration noise after the GMA filter and dead zone, Kp times the
-/// angle noise) stays below 1e-3; the 9–12 Hz oscillations that state feedback with too much Ka
-/// starts while the boom moves give 0.03 to 0.7.
-pub const CHATTER_LIMIT: f64 = 0.01;
+pub use crate::telemetry::stats::{Stability, CHATTER_LIMIT};
 
 /// One path run: the recording, the finished simulation and how it ended, and whether the loop
 /// stayed stable.
@@ -29,13 +22,13 @@ pub struct PathRun {
     /// How `Sim::run` ended.
     pub result: Result<()>,
     pub wall_s: f64,
-    /// Ran to the end without a blow-up, every valve command's [`chatter`] below
+    /// Ran to the end without a blow-up, every valve command's [`chatter`](crate::numerics::chatter::chatter) below
     /// [`CHATTER_LIMIT`], at rest within 0.02 rad/s in its last second, saturated less than 1 %
     /// of the time.
     pub stable: bool,
     /// Fraction of ticks with a saturated command.
     pub saturated_fraction: f64,
-    /// The largest valve-command [`chatter`] of the actuated joints.
+    /// The largest valve-command [`chatter`](crate::numerics::chatter::chatter) of the actuated joints.
     pub chatter_max: f64,
     /// At rest within 0.02 rad/s in the last second (a slow but stable loop may not be).
     pub settled: bool,
@@ -97,38 +90,14 @@ pub fn gain_map<'a>(gains: impl IntoIterator<Item = (&'a String, f64)>) -> BTree
     gains.into_iter().map(|(j, g)| (j.clone(), g)).collect()
 }
 
-/// The stability test of a closed-loop run (see [`PathRun::stable`]).
-#[derive(Clone, Copy, Debug)]
-pub struct Stability {
-    pub stable: bool,
-    /// The largest valve-command [`chatter`] of the actuated joints.
-    pub chatter_max: f64,
-    /// Fraction of ticks with a saturated command (over all valves).
-    pub saturated_fraction: f64,
-    pub settled: bool,
-}
-
-/// [`Stability`] of a finished (or stopped) run.
+/// [`Stability`] of a finished (or stopped) run, over every actuator.
 pub fn stability(sim: &Sim, rec: &Recording, result: &Result<()>) -> Stability {
-    let rate = sim.scene().rates.control_hz;
-    let (mut sat, mut settled, mut quiet, mut chatter_max) = (0usize, true, true, 0.0f64);
-    let tail = rate as usize;
-    for a in sim.actuators() {
-        let u = rec.series(Channel::Cylinder(a.joint, CylinderSignal::Command));
-        sat += u.iter().filter(|v| v.abs() >= 0.999).count();
-        let c = chatter(&u, rate);
-        quiet &= c < CHATTER_LIMIT;
-        chatter_max = chatter_max.max(c);
-        let qd = rec.series(Channel::Joint(a.joint, Quantity::Qd));
-        settled &= qd.len() > tail && qd[qd.len() - tail..].iter().all(|v| v.abs() < 0.02);
-    }
-    let frac = sat as f64 / (rec.rows.len().max(1) * sim.actuators().len().max(1)) as f64;
-    Stability {
-        stable: result.is_ok() && quiet && settled && frac < 0.01,
-        chatter_max,
-        saturated_fraction: frac,
-        settled,
-    }
+    let plan = StatsPlan {
+        actuated: sim.actuators().iter().map(|a| a.joint).collect(),
+        control_hz: sim.scene().rates.control_hz,
+        ..Default::default()
+    };
+    RunStats::of(plan, rec).stability(result.is_ok())
 }
 
 /// RMS of the valve-command rate over the actuated joints of a run (1/s).

@@ -1,6 +1,7 @@
 //! Running a sweep: workers on every core pull the missing cases in case order, each reusing
 //! its machine (a `Sim::reset` between the seeds of one point), and record each finished case
-//! atomically. A stop request (a signal) lets the running cases finish and takes no more.
+//! atomically. A stop request (a signal, [`crate::sim::request_stop`]) stops the running cases at
+//! their next tick, leaves them unrecorded (a resume runs them again) and takes no more.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -11,11 +12,11 @@ use super::results::{self, CaseRecord};
 use super::{Case, Experiment, Shard, Sweep};
 use crate::control::joint_model::JointFigures;
 use crate::error::{Error, Result};
-use crate::experiments::toolkit::outputs::{check_row_memory, summarize};
+use crate::experiments::toolkit::outputs::{stats_plan, summarize_stats};
 use crate::experiments::{compare, identify, run, tune};
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
-use crate::telemetry::Recording;
+use crate::telemetry::StatsSink;
 use crate::viz::RecordOptions;
 
 /// What each case keeps besides its record.
@@ -136,6 +137,10 @@ pub fn run(
                     let case = sweep.case(id);
                     let rec = worker.run_case(&case, dir, opts.keep);
                     let ok = rec.status == "ok";
+                    // A case a stop request cut short is not finished: resuming runs it again.
+                    if !ok && crate::sim::stop_requested().is_some() {
+                        break;
+                    }
                     if ok && !metrics_checked.swap(true, Ordering::SeqCst) {
                         if let Err(e) = check_metrics(sweep, &rec) {
                             *fatal.lock().expect("fatal") = Some(e);
@@ -402,16 +407,17 @@ impl Worker<'_> {
             let (scene, model) = scene::load_cached(&sw.base, sets, &sw.cache)?;
             let scene = scene.patched(&model, |s| s.seed = case.seed)?;
             let sim = Sim::new(&scene, model)?;
-            check_row_memory(&sw.base, &sim)?;
             self.sim = Some((case.point, sim));
         }
         let build_s = built.elapsed().as_secs_f64();
         let (_, sim) = self.sim.as_mut().expect("built");
         let (summary, error) = if keep == Keep::Summary {
-            let mut rec = Recording::default();
+            // The summary's statistics only: no row is kept, whatever the run's length.
+            let mut stats = StatsSink::new(stats_plan(sim));
             let start = Instant::now();
-            let result = sim.run(&mut rec);
-            let summary = summarize(sim, &rec, &result, start.elapsed().as_secs_f64());
+            let result = sim.run(&mut stats);
+            let wall = start.elapsed().as_secs_f64();
+            let summary = summarize_stats(sim, &stats.into_stats(), &result, wall);
             (summary, result.err().map(|e| e.to_string()))
         } else {
             let out = results::case_dir(dir, case.id);
