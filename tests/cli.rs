@@ -494,11 +494,6 @@ fn review_cases_are_refused_with_one_line_naming_the_field_or_flag() {
         &run(&["sensors.mems.0.link=\"link1\""]),
         &["sensors.mems", "no list"],
     );
-    assert_bad_input(&run(&["duration_s=1e5"]), &["duration_s", "GB"]);
-    assert_bad_input(
-        &boomlab(&["bench", "--sink", "rows", "--set", "duration_s=1e5"]),
-        &["duration_s", "GB"],
-    );
     assert_bad_input(&boomlab(&["run", "--seed", "abc"]), &["--seed"]);
     assert_bad_input(&boomlab(&["bench", "--repeats", "3"]), &["--repeat"]);
     assert_bad_input(

@@ -9,7 +9,7 @@ mod common;
 use boomlab::control::presets::tuned_gains;
 use boomlab::experiments::tune::tune;
 use boomlab::scene::SceneSource;
-use boomlab::telemetry::{Recording, RunStats, StatsPlan, Summary};
+use boomlab::telemetry::{e_c_of, Recording, RunStats, StatsPlan};
 
 #[test]
 fn halving_the_time_step_changes_the_results_by_less_than_one_percent() {
@@ -66,7 +66,7 @@ fn assert_estimates_converged(what: &str, coarse: &Recording, fine: &Recording) 
 fn path_tracking_and_its_estimates_are_converged_in_the_time_step() {
     let (coarse, _) = common::run("hiab_path_sfc_mems.toml", &["rates.physics_hz=500"]);
     let (fine, _) = common::run("hiab_path_sfc_mems.toml", &["rates.physics_hz=1000"]);
-    let (c, f) = (Summary::e_c_from(&coarse), Summary::e_c_from(&fine));
+    let (c, f) = (e_c_of(&coarse), e_c_of(&fine));
     for (name, x, y) in [
         ("e_c max", c.0.unwrap(), f.0.unwrap()),
         ("e_c RMS", c.1.unwrap(), f.1.unwrap()),

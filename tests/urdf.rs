@@ -125,10 +125,6 @@ fn each_malformed_urdf_gives_an_error_naming_the_element() {
             "joint `lift`: axis",
         ),
         (
-            base.replacen(r#"lower="0.5198" upper="1.7384""#, r#"lower="1.7384" upper="0.5198""#, 1),
-            "joint `lift`: lower limit 1.7384 is above upper limit 0.5198",
-        ),
-        (
             base.replacen(r#"<parent link="link1"/>
     <child link="link2"/>"#, r#"<parent link="nope"/>
     <child link="link2"/>"#, 1),
@@ -229,8 +225,9 @@ fn arm_with_tool(arm_inertia: &str, tool_inertial: &str) -> String {
 /// (positive semi-definite) link inertia, such as the near-massless dummy frame links of
 /// public robots, lumped into its body; principal moments that violate the triangle
 /// inequality; zero mass with an inertia (massless); a revolute joint without limits
-/// (unlimited). A moving body whose lumped inertia stays singular is refused, naming its link
-/// and joint; an indefinite inertia is refused as before.
+/// (unlimited). A moving body whose lumped inertia stays singular is accepted with a warning
+/// where its joint still moves an inertia (its body and those beyond it, about its axis), and
+/// refused, naming its link and joint, where it moves none; an indefinite inertia is refused.
 #[test]
 fn singular_link_inertias_are_tolerated_where_the_body_keeps_inertia() {
     let pd = r#"<inertia ixx="0.01" iyy="0.2" izz="0.2" ixy="0" ixz="0" iyz="0"/>"#;
@@ -242,15 +239,29 @@ fn singular_link_inertias_are_tolerated_where_the_body_keeps_inertia() {
     // The dummy's 1 g at 1 m is in the arm's body.
     let arm = m.bodies.iter().find(|b| b.name == "arm").unwrap();
     assert!((arm.mass_kg - 2.001).abs() < 1e-12, "{}", arm.mass_kg);
-    // A point-mass arm with a point-mass tool: the moving body has no inertia about its COM
-    // along the arm (both masses on one line), so it is refused.
-    let e = load_str(&arm_with_tool(zero, &dummy), Path::new("arm.urdf"))
+    // A point-mass arm with a point-mass tool: the body has no inertia about its COM along the
+    // arm (both masses on one line), but the shoulder moves 2 kg at 0.5 m and 1 g at 1 m off
+    // its axis, 0.501 kg m²: accepted with a warning naming the link and joint.
+    let m = load_str(&arm_with_tool(zero, &dummy), Path::new("arm.urdf")).unwrap();
+    let w = m.warnings.join("\n");
+    assert!(
+        w.contains("link `arm`") && w.contains("joint `shoulder`") && w.contains("5.0100e-1 kg m²"),
+        "{w}"
+    );
+    // The same masses on the shoulder's axis: the joint moves no inertia, refused.
+    let on_axis = arm_with_tool(zero, &dummy)
+        .replace(r#"<origin xyz="0.5 0 0"/>"#, r#"<origin xyz="0 0 0.5"/>"#)
+        .replace(
+            r#"<origin xyz="1 0 0"/></joint>"#,
+            r#"<origin xyz="0 0 1"/></joint>"#,
+        );
+    let e = load_str(&on_axis, Path::new("arm.urdf"))
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("link `arm`")
             && e.contains("joint `shoulder`")
-            && e.contains("singular inertia"),
+            && e.contains("moves no inertia"),
         "{e}"
     );
     // Principal moments no real body has (the triangle inequality), zero mass with an
@@ -283,5 +294,49 @@ fn singular_link_inertias_are_tolerated_where_the_body_keeps_inertia() {
     assert!(
         e.contains("link `arm`: inertia is not positive definite"),
         "{e}"
+    );
+}
+
+/// Rule: what Pinocchio loads but no simulation can use as given is accepted with a warning
+/// naming the joint or link: inverted limits (lower above upper) are taken as unlimited, a
+/// visual or collision shape of zero size is left out; the machine is otherwise unchanged.
+#[test]
+fn inverted_limits_and_empty_shapes_are_warnings() {
+    let base = hiab_text();
+    let inverted = base.replacen(
+        r#"lower="0.5198" upper="1.7384""#,
+        r#"lower="1.7384" upper="0.5198""#,
+        1,
+    );
+    let m = load_str(&inverted, Path::new("inverted.urdf")).unwrap();
+    let w = m.warnings.join("\n");
+    assert!(
+        w.contains(
+            "joint `lift`: lower limit 1.7384 is above upper limit 0.5198; taken as unlimited"
+        ),
+        "{w}"
+    );
+    assert_eq!(m.joints[0].limits, None);
+    let empty = base.replacen(
+        "</robot>",
+        r#"<link name="marker"><visual><geometry><sphere radius="0"/></geometry></visual></link>
+<joint name="marker_fix" type="fixed"><parent link="link2"/><child link="marker"/></joint></robot>"#,
+        1,
+    );
+    let m = load_str(&empty, Path::new("empty.urdf")).unwrap();
+    let w = m.warnings.join("\n");
+    assert!(
+        w.contains("link `marker` visual 0: sphere radius must be positive; the shape is left out"),
+        "{w}"
+    );
+    let reference = load_str(&base, Path::new("hiab.urdf")).unwrap();
+    assert_eq!(m.bodies.len(), reference.bodies.len());
+    assert_eq!(
+        m.bodies.iter().map(|b| b.visuals.len()).sum::<usize>(),
+        reference
+            .bodies
+            .iter()
+            .map(|b| b.visuals.len())
+            .sum::<usize>()
     );
 }

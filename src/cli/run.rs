@@ -60,6 +60,7 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
                 save,
                 spawn,
                 connect,
+                ..Default::default()
             },
             no_record,
         },

@@ -18,7 +18,7 @@ use crate::experiments::toolkit::path::{gain_map, path_run, u_rate_rms, PathConf
 use crate::experiments::toolkit::table_i;
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
-use crate::telemetry::Summary;
+use crate::telemetry::e_c_of;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct CompareRow {
@@ -107,7 +107,7 @@ pub fn envelope(source: &SceneSource) -> Result<Vec<EnvelopeCell>> {
                 let ka_t = gain_map(joints.keys().map(|j| (j, ka)));
                 let cfg = PathConfig::custom(ControllerKind::Sfc, fb, kp.clone(), ka_t);
                 let run = path_run(&cfg.apply(&base, &model)?, &model)?;
-                let (e_max, _) = Summary::e_c_from(&run.rec);
+                let (e_max, _) = e_c_of(&run.rec);
                 cells.push(EnvelopeCell {
                     feedback: feedback.clone(),
                     kp_factor: f,
@@ -218,7 +218,7 @@ pub fn compare(
                 ..
             } = run;
             let g = sim.joint_gains().unwrap_or_default();
-            let (e_max, e_rms) = Summary::e_c_from(&rec);
+            let (e_max, e_rms) = e_c_of(&rec);
             joints = actuated_joints(&sim);
             let predicted_damping = g
                 .iter()

@@ -388,6 +388,78 @@ fn shape(
     })
 }
 
+/// What each moving body's joint moves, at the zero pose: for a revolute or continuous joint
+/// the inertia of its body and every body beyond it about the joint's axis (kg m²), for a
+/// prismatic one their mass (kg); 0 for the root.
+fn joint_loads(
+    totals: &[(f64, Vector3<f64>, Matrix3<f64>)],
+    joints: &[Joint],
+    body_joint: &[Option<usize>],
+) -> Vec<f64> {
+    let n = totals.len();
+    let parent = |b: usize| body_joint[b].map(|j| joints[j].parent_body);
+    // Each body's pose in the root's frame at the zero pose (parents come first).
+    let mut x_w: Vec<Isometry3<f64>> = vec![Isometry3::identity(); n];
+    for b in 1..n {
+        let j = &joints[body_joint[b].expect("a moving body")];
+        x_w[b] = x_w[j.parent_body] * j.x_pj;
+    }
+    (0..n)
+        .map(|b| {
+            let Some(ji) = body_joint[b] else {
+                return 0.0;
+            };
+            let j = &joints[ji];
+            let x_bw = x_w[b].inverse();
+            let a = j.axis_j.into_inner();
+            let mut load = 0.0;
+            for (k, &(m, c, i)) in totals.iter().enumerate() {
+                // k is beyond b when b is on its path to the root.
+                let mut up = Some(k);
+                while let Some(u) = up.filter(|&u| u != b) {
+                    up = parent(u);
+                }
+                if up != Some(b) || m <= 0.0 {
+                    continue;
+                }
+                let x_bk = x_bw * x_w[k];
+                if j.kind == JointKind::Prismatic {
+                    load += m;
+                } else {
+                    let r = x_bk * nalgebra::Point3::from(c);
+                    let rot = x_bk.rotation.to_rotation_matrix();
+                    let i_b = rot * i * rot.transpose();
+                    let r = r.coords;
+                    let about =
+                        i_b + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m;
+                    load += a.dot(&(about * a));
+                }
+            }
+            load
+        })
+        .collect()
+}
+
+/// A shape, or none with a warning where its size is zero or negative (Pinocchio and the
+/// simulators load such a shape and never draw or collide it); other refusals stand.
+fn kept(
+    shape: std::result::Result<Shape, UrdfIssue>,
+    warnings: &mut Vec<String>,
+) -> std::result::Result<Option<Shape>, UrdfIssue> {
+    match shape {
+        Ok(s) => Ok(Some(s)),
+        Err(e) if e.msg.contains("must be positive") => {
+            warnings.push(format!(
+                "{}: {}; the shape is left out",
+                e.element.as_deref().unwrap_or("a shape"),
+                e.msg
+            ));
+            Ok(None)
+        }
+        Err(e) => Err(e),
+    }
+}
+
 /// Accumulates lumped mass properties of a body, in the body frame.
 #[derive(Default)]
 struct MassAcc {
@@ -490,7 +562,8 @@ fn convert(
                     x_pj,
                     axis_j: Unit::new_normalize(vec3(&j.axis.xyz)),
                     limits: (kind != JointKind::Continuous
-                        && !(j.limit.lower == 0.0 && j.limit.upper == 0.0))
+                        && !(j.limit.lower == 0.0 && j.limit.upper == 0.0)
+                        && j.limit.lower <= j.limit.upper)
                         .then_some((j.limit.lower, j.limit.upper)),
                     effort: j.limit.effort,
                     velocity: j.limit.velocity,
@@ -521,20 +594,18 @@ fn convert(
             bodies_acc[b].add(&x_bf_of[li], m, &x_fi, &i);
         }
         for (k, c) in link.collision.iter().enumerate() {
-            let mut s = shape(
-                &c.geometry,
-                &c.origin,
-                &format!("link `{}` collision {k}", link.name),
-            )?;
+            let what = format!("link `{}` collision {k}", link.name);
+            let Some(mut s) = kept(shape(&c.geometry, &c.origin, &what), &mut warnings)? else {
+                continue;
+            };
             s.x_bs = x_bf_of[li] * s.x_bs;
             collisions[b].push(s);
         }
         for (k, v) in link.visual.iter().enumerate() {
-            let mut s = shape(
-                &v.geometry,
-                &v.origin,
-                &format!("link `{}` visual {k}", link.name),
-            )?;
+            let what = format!("link `{}` visual {k}", link.name);
+            let Some(mut s) = kept(shape(&v.geometry, &v.origin, &what), &mut warnings)? else {
+                continue;
+            };
             s.x_bs = x_bf_of[li] * s.x_bs;
             s.rgba = v.material.as_ref().and_then(|m| {
                 m.color
@@ -546,18 +617,27 @@ fn convert(
         }
     }
 
+    let totals: Vec<(f64, Vector3<f64>, Matrix3<f64>)> =
+        bodies_acc.iter().map(MassAcc::total).collect();
+    let load = joint_loads(&totals, &joints, &body_joint);
     let mut bodies = Vec::with_capacity(bodies_acc.len());
-    for (b, acc) in bodies_acc.iter().enumerate() {
-        let (m, c, i) = acc.total();
+    for (b, &(m, c, i)) in totals.iter().enumerate() {
         let name = robot.links[body_link[b]].name.clone();
-        if b > 0 && m <= 0.0 {
-            let jn = &joints[body_joint[b].unwrap()].name;
-            return Err(UrdfIssue::at(format!("link `{name}`"), format!("the body moved by joint `{jn}` has no mass (give it or a link fixed to it an <inertial>)")));
-        }
-        if b > 0 && i.cholesky().is_none() {
-            let jn = &joints[body_joint[b].unwrap()].name;
+        if b > 0 && (m <= 0.0 || i.cholesky().is_none()) {
+            let j = &joints[body_joint[b].unwrap()];
             let e = i.symmetric_eigenvalues();
-            return Err(UrdfIssue::at(format!("link `{name}`"), format!("the body moved by joint `{jn}` has a singular inertia even with the links fixed to it lumped in (principal moments {:.3e}, {:.3e}, {:.3e} kg m²): the joint would move a body without inertia", e[0], e[1], e[2])));
+            let unit = if j.kind == JointKind::Prismatic {
+                "kg"
+            } else {
+                "kg m²"
+            };
+            if load[b] <= 1e-12 {
+                return Err(UrdfIssue::at(format!("link `{name}`"), format!("the body moved by joint `{}` has {} (principal moments {:.3e}, {:.3e}, {:.3e} kg m²), and with every body beyond it the joint moves no inertia ({:.3e} {unit}) (give it or a link fixed to it an <inertial>)", j.name, if m <= 0.0 { "no mass" } else { "a singular inertia" }, e[0], e[1], e[2], load[b])));
+            }
+            // An intermediate frame (a hip's virtual link, an empty motor housing) or a body
+            // of point masses: the joint still moves an inertia, so the machine's mass matrix
+            // is regular (Pinocchio's test too).
+            warnings.push(format!("link `{name}`: the body moved by joint `{}` has {} (principal moments {:.3e}, {:.3e}, {:.3e} kg m²); accepted, since the joint moves {:.4e} {unit} with the bodies beyond it", j.name, if m <= 0.0 { "no mass" } else { "a singular inertia" }, e[0], e[1], e[2], load[b]));
         }
         bodies.push(Body {
             name,
@@ -734,9 +814,9 @@ fn check_joint(
                     ));
                 }
                 if lo > hi {
-                    return Err(UrdfIssue::at(
-                        format!("joint `{name}`"),
-                        format!("lower limit {lo} is above upper limit {hi}"),
+                    // Pinocchio loads them as given; no motion satisfies them as stops.
+                    warnings.push(format!(
+                        "joint `{name}`: lower limit {lo} is above upper limit {hi}; taken as unlimited"
                     ));
                 }
                 if lo == 0.0 && hi == 0.0 {

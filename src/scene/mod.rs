@@ -306,6 +306,16 @@ pub struct Output {
     pub tip_frame: String,
     /// Joint whose plane and origin define the boom plane (default: the first joint).
     pub plane_joint: Option<String>,
+    /// Write the `.rrd` footer (the manifest of every chunk the viewer seeks with), which the
+    /// recorder keeps in memory until the run ends; default: for runs up to
+    /// [`Output::FOOTER_UP_TO_S`] simulated (`rerun rrd optimize` adds one afterwards).
+    pub rrd_footer: Option<bool>,
+}
+
+impl Output {
+    /// Runs up to this long (s) get an `.rrd` footer by default: its manifest then takes at
+    /// most about 30 MB on the default scene.
+    pub const FOOTER_UP_TO_S: f64 = 3600.0;
 }
 
 impl Default for Output {
@@ -313,6 +323,7 @@ impl Default for Output {
         Output {
             tip_frame: "payload".into(),
             plane_joint: None,
+            rrd_footer: None,
         }
     }
 }

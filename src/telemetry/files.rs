@@ -2,82 +2,26 @@
 //! the summary's statistics accumulated beside them, so that a run of any length holds a
 //! bounded amount in memory.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
+use super::channel::Columns;
+use super::sink::Sink;
 use super::stats::{RunStats, StatsPlan};
-use super::{Columns, Sink};
-use crate::error::{Error, Result};
-
-/// Wall time between flushes of a streamed file: a reader (a `tail -f`, a plot) or a kill
-/// sees at most this much of the run missing.
-pub const FLUSH_EVERY: Duration = Duration::from_secs(1);
-
-/// Rows appended to a CSV file: a header, then one line per row, numbers in Rust's shortest
-/// round-trip form (so the same run gives the same bytes), flushed every [`FLUSH_EVERY`].
-pub struct CsvWriter {
-    path: PathBuf,
-    w: std::io::BufWriter<std::fs::File>,
-    line: String,
-    flushed: Instant,
-}
-
-impl CsvWriter {
-    /// Creates (or truncates) `path` and writes the header.
-    pub fn create(path: &Path, columns: &[String]) -> Result<CsvWriter> {
-        let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-        let mut w = CsvWriter {
-            path: path.to_path_buf(),
-            w: std::io::BufWriter::with_capacity(1 << 20, file),
-            line: String::with_capacity(16 * columns.len()),
-            flushed: Instant::now(),
-        };
-        w.line.push_str(&columns.join(","));
-        w.line.push('\n');
-        w.write_line()?;
-        Ok(w)
-    }
-
-    fn write_line(&mut self) -> Result<()> {
-        let io = |p: &Path, e| Error::io(p, e);
-        self.w
-            .write_all(self.line.as_bytes())
-            .map_err(|e| io(&self.path, e))?;
-        if self.flushed.elapsed() >= FLUSH_EVERY {
-            self.w.flush().map_err(|e| io(&self.path, e))?;
-            self.flushed = Instant::now();
-        }
-        Ok(())
-    }
-
-    pub fn row(&mut self, values: &[f64]) -> Result<()> {
-        use std::fmt::Write as _;
-        self.line.clear();
-        for (i, v) in values.iter().enumerate() {
-            if i > 0 {
-                self.line.push(',');
-            }
-            let _ = write!(self.line, "{v}");
-        }
-        self.line.push('\n');
-        self.write_line()
-    }
-
-    /// Flushes what is buffered and closes the file, reporting a failure to write it.
-    pub fn finish(mut self) -> Result<()> {
-        self.w.flush().map_err(|e| Error::io(&self.path, e))
-    }
-}
+use super::writer::CsvWriter;
+use crate::error::Result;
 
 /// `telemetry.csv` (and `sensors.csv` when the run has sensors) in a folder, written as the rows
-/// come. After a write fails the file takes no more rows (the error stops the run); the others
-/// go on to the end and are closed by [`CsvSink::finish`].
+/// come. A file that cannot be created (its path is a folder, a permission) is left out and
+/// reported by [`CsvSink::finish`], and the run goes on; after a write fails the file takes no
+/// more rows (the error stops the run: a full disk); the others go on to the end and are
+/// closed by [`CsvSink::finish`].
 pub struct CsvSink {
     dir: PathBuf,
     telemetry: Option<CsvWriter>,
     sensors: Option<CsvWriter>,
     has_sensors: bool,
+    /// The files that could not be created.
+    unopened: Vec<String>,
 }
 
 impl CsvSink {
@@ -87,6 +31,7 @@ impl CsvSink {
             telemetry: None,
             sensors: None,
             has_sensors: false,
+            unopened: Vec::new(),
         }
     }
 
@@ -95,13 +40,27 @@ impl CsvSink {
         self.has_sensors
     }
 
-    /// Closes both files; the messages of those that could not be written to the end.
+    /// Closes both files; the messages of those that could not be created or written to the
+    /// end.
     pub fn finish(&mut self) -> Vec<String> {
-        [self.telemetry.take(), self.sensors.take()]
-            .into_iter()
-            .flatten()
-            .filter_map(|w| w.finish().err().map(|e| e.to_string()))
-            .collect()
+        let mut errors = std::mem::take(&mut self.unopened);
+        errors.extend(
+            [self.telemetry.take(), self.sensors.take()]
+                .into_iter()
+                .flatten()
+                .filter_map(|w| w.finish().err().map(|e| e.to_string())),
+        );
+        errors
+    }
+
+    fn create(&mut self, name: &str, columns: &[String]) -> Option<CsvWriter> {
+        match CsvWriter::create(&self.dir.join(name), columns) {
+            Ok(w) => Some(w),
+            Err(e) => {
+                self.unopened.push(e.to_string());
+                None
+            }
+        }
     }
 }
 
@@ -118,10 +77,7 @@ fn write_or_close(w: &mut Option<CsvWriter>, values: &[f64]) -> Result<()> {
 
 impl Sink for CsvSink {
     fn begin(&mut self, columns: &Columns) -> Result<()> {
-        self.telemetry = Some(CsvWriter::create(
-            &self.dir.join("telemetry.csv"),
-            &columns.names,
-        )?);
+        self.telemetry = self.create("telemetry.csv", &columns.names);
         Ok(())
     }
     fn row(&mut self, values: &[f64]) -> Result<()> {
@@ -129,7 +85,7 @@ impl Sink for CsvSink {
     }
     fn begin_sensors(&mut self, columns: &[String]) -> Result<()> {
         self.has_sensors = true;
-        self.sensors = Some(CsvWriter::create(&self.dir.join("sensors.csv"), columns)?);
+        self.sensors = self.create("sensors.csv", columns);
         Ok(())
     }
     fn sensor_row(&mut self, values: &[f64]) -> Result<()> {

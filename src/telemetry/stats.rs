@@ -8,10 +8,14 @@ use crate::estimation::EstimatorKind;
 use crate::numerics::chatter::Chatter;
 use crate::numerics::delay::Lag;
 
-use super::{
-    Channel, Columns, CylinderSignal, EstimateSummary, JointSummary, Quantity, Recording,
-    SegmentSummary, MAX_ESTIMATE_LAG_S,
-};
+use super::channel::{Channel, Columns, CylinderSignal, Quantity};
+use super::sink::Recording;
+use super::summary::{EstimateSummary, JointSummary, SegmentSummary, MAX_ESTIMATE_LAG_S};
+
+/// (max, RMS) of a kept recording's `e_c` column, if the run tracked a path.
+pub fn e_c_of(rec: &Recording) -> (Option<f64>, Option<f64>) {
+    RunStats::of(StatsPlan::default(), rec).e_c()
+}
 
 /// Valve-command chatter above which a loop counts as oscillating (a fraction of full command).
 ///

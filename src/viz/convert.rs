@@ -7,6 +7,7 @@ use crate::error::Error;
 /// The timeline every temporal value is logged on.
 pub const TIMELINE: &str = "sim_time";
 
+#[cfg_attr(not(feature = "rerun"), allow(dead_code))]
 pub fn rr_err(e: impl std::fmt::Display) -> Error {
     Error::Recording(e.to_string())
 }
@@ -15,15 +16,18 @@ pub fn v3(v: &Vector3<f64>) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
+#[cfg(feature = "rerun")]
 pub fn quat(q: &UnitQuaternion<f64>) -> rerun::Quaternion {
     let c = q.coords; // x, y, z, w
     rerun::Quaternion::from_xyzw([c.x as f32, c.y as f32, c.z as f32, c.w as f32])
 }
 
+#[cfg(feature = "rerun")]
 pub fn transform(x: &Isometry3<f64>) -> rerun::Transform3D {
     rerun::Transform3D::from_translation_rotation(v3(&x.translation.vector), quat(&x.rotation))
 }
 
+#[cfg(feature = "rerun")]
 pub fn color(rgba: Option<[f64; 4]>, fallback: [u8; 4]) -> rerun::Color {
     let c = rgba
         .map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
@@ -32,6 +36,7 @@ pub fn color(rgba: Option<[f64; 4]>, fallback: [u8; 4]) -> rerun::Color {
 }
 
 /// Pose of the frame whose z axis runs from `a` to `b`, at `a`.
+#[cfg_attr(not(feature = "rerun"), allow(dead_code))]
 pub fn frame_along(a: &Vector3<f64>, b: &Vector3<f64>) -> (Vector3<f64>, UnitQuaternion<f64>) {
     let d = b - a;
     let rot = UnitQuaternion::rotation_between(&Vector3::z(), &d).unwrap_or_else(|| {

@@ -21,43 +21,37 @@
 //! - `sensors/<chip>/<axis>/{measured,true}`: the `sensors.csv` channels (m/s², rad/s; encoders
 //!   `sensors/<joint>/enc/...` in rad).
 
+#[cfg(not(feature = "rerun"))]
+mod absent;
 mod convert;
 pub mod figure;
+mod options;
 mod scenery;
 mod series;
+#[cfg(feature = "rerun")]
 mod sink;
+#[cfg(feature = "rerun")]
 mod stream;
 
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "rerun")]
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
+#[cfg(not(feature = "rerun"))]
+pub use absent::{open_stream, RecordingStream, RerunSink};
 pub use convert::TIMELINE;
+pub use options::RecordOptions;
 pub use scenery::Scenery;
 pub use series::{sensor_series, telemetry_series, Series};
+#[cfg(feature = "rerun")]
 pub use sink::RerunSink;
-
-/// Where a run's recording goes.
-#[derive(Clone, Debug, Default)]
-pub struct RecordOptions {
-    /// Write an `.rrd` file here.
-    pub save: Option<PathBuf>,
-    /// Start a viewer (`rerun` on PATH) and stream to it.
-    pub spawn: bool,
-    /// Stream to a running viewer at this gRPC URL (`rerun+http://host:port/proxy`).
-    pub connect: Option<String>,
-}
-
-impl RecordOptions {
-    pub fn is_empty(&self) -> bool {
-        self.save.is_none() && !self.spawn && self.connect.is_none()
-    }
-}
 
 /// The default viewer URL (`rerun --serve`/`rerun` listen there).
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 
 /// Host and port of a `rerun+http(s)://host:port/...` URL.
+#[cfg(feature = "rerun")]
 fn url_host_port(url: &str) -> Option<String> {
     let rest = url
         .strip_prefix("rerun+http://")
@@ -78,6 +72,7 @@ fn url_host_port(url: &str) -> Option<String> {
 /// Opens the recording stream the options ask for. A sink that cannot be used (an unwritable
 /// file, no viewer to spawn, nobody listening at the address) is reported in the returned
 /// messages, each naming it, and the stream goes to what is left (`None` if nothing is).
+#[cfg(feature = "rerun")]
 pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>, Vec<String>) {
     use rerun::sink::{FileSink, GrpcSink, LogSink};
     let mut warnings = Vec::new();
@@ -94,10 +89,12 @@ pub fn open_stream(app: &str, opts: &RecordOptions) -> (Option<RecordingStream>,
             None => Ok(()),
         }
         .and_then(|_| std::fs::File::create(path).map(drop));
-        match created
-            .map_err(|e| e.to_string())
-            .and_then(|_| FileSink::new(path).map_err(|e| e.to_string()))
-        {
+        match created.map_err(|e| e.to_string()).and_then(|_| {
+            let options = rerun::sink::FileSinkOptions {
+                write_footer: opts.footer.unwrap_or(true),
+            };
+            FileSink::with_options(path, options).map_err(|e| e.to_string())
+        }) {
             Ok(sink) => sinks.push(Box::new(sink)),
             Err(e) => warnings.push(format!(
                 "{}: cannot write the recording ({e}); not recording to a file",

@@ -190,6 +190,15 @@ pub struct RunOutcome {
 /// still finished.
 pub fn run_loaded(sim: &mut Sim, out_dir: PathBuf, record: &RecordOptions) -> RunOutcome {
     let scene = sim.scene().clone();
+    let record = &RecordOptions {
+        footer: Some(
+            scene
+                .output
+                .rrd_footer
+                .unwrap_or(scene.duration_s <= crate::scene::Output::FOOTER_UP_TO_S),
+        ),
+        ..record.clone()
+    };
     let (stream, mut sink_errors) = viz::open_stream(&scene.name, record);
     let rrd = stream
         .as_ref()

@@ -1,0 +1,24 @@
+//! Where a run's recording goes.
+
+use std::path::PathBuf;
+
+/// Where a run's recording goes.
+#[derive(Clone, Debug, Default)]
+pub struct RecordOptions {
+    /// Write an `.rrd` file here.
+    pub save: Option<PathBuf>,
+    /// Start a viewer (`rerun` on PATH) and stream to it.
+    pub spawn: bool,
+    /// Stream to a running viewer at this gRPC URL (`rerun+http://host:port/proxy`).
+    pub connect: Option<String>,
+    /// Write the `.rrd` footer (its manifest of every chunk, for fast seeking), which the
+    /// encoder keeps in memory until the end: about 8 KB per simulated second of the default
+    /// scene. `None`: the default, true.
+    pub footer: Option<bool>,
+}
+
+impl RecordOptions {
+    pub fn is_empty(&self) -> bool {
+        self.save.is_none() && !self.spawn && self.connect.is_none()
+    }
+}
