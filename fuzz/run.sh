@@ -19,9 +19,12 @@ mkdir -p "$corpus"/{urdf,scene,set,sweep}
 cp urdf/*.urdf "$corpus/urdf/"
 if [[ -n "$urdfs" ]]; then
   # A few hundred public robots (every file under 200 kB), named by their hash.
-  find "$urdfs" -name '*.urdf' -size -200k | head -400 | while read -r f; do
+  list="$(mktemp)"
+  find "$urdfs" -name '*.urdf' -size -200k | sort > "$list"
+  head -400 "$list" | while read -r f; do
     cp "$f" "$corpus/urdf/$(sha1sum "$f" | cut -c1-16).urdf"
   done
+  rm -f "$list"
 fi
 for s in scenes/*.toml; do
   # Scenes name their machine relative to scenes/: the target resolves it there.

@@ -313,9 +313,10 @@ pub struct Output {
 }
 
 impl Output {
-    /// Runs up to this long (s) get an `.rrd` footer by default: its manifest then takes at
-    /// most about 30 MB on the default scene.
-    pub const FOOTER_UP_TO_S: f64 = 3600.0;
+    /// Runs up to this long (s) get an `.rrd` footer by default: on the default scene the
+    /// footer adds about 26 KB of peak memory per simulated second (its manifest and its
+    /// encoding at the end: 95 MB over 75 MB at 3600 s), so at most about 50 MB here.
+    pub const FOOTER_UP_TO_S: f64 = 1800.0;
 }
 
 impl Default for Output {

@@ -23,10 +23,14 @@
 
 #[cfg(not(feature = "rerun"))]
 mod absent;
+// Without Rerun, the recording's geometry and grouping are built but never sent.
+#[cfg_attr(not(feature = "rerun"), allow(dead_code, unused_imports))]
 mod convert;
 pub mod figure;
 mod options;
+#[cfg_attr(not(feature = "rerun"), allow(dead_code))]
 mod scenery;
+#[cfg_attr(not(feature = "rerun"), allow(dead_code))]
 mod series;
 #[cfg(feature = "rerun")]
 mod sink;

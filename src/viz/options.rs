@@ -12,8 +12,8 @@ pub struct RecordOptions {
     /// Stream to a running viewer at this gRPC URL (`rerun+http://host:port/proxy`).
     pub connect: Option<String>,
     /// Write the `.rrd` footer (its manifest of every chunk, for fast seeking), which the
-    /// encoder keeps in memory until the end: about 8 KB per simulated second of the default
-    /// scene. `None`: the default, true.
+    /// encoder keeps in memory until the end (on the default scene about 26 KB of peak memory
+    /// per simulated second). `None`: the default, true.
     pub footer: Option<bool>,
 }
 
