@@ -340,3 +340,54 @@ fn inverted_limits_and_empty_shapes_are_warnings() {
             .sum::<usize>()
     );
 }
+
+/// Rule: mesh paths resolve as ROS tools resolve them: `package://NAME/REL` under a search
+/// root (ROOT/NAME/REL, ROOT being NAME, or one folder down), `file://` as absolute, anything
+/// else relative to the URDF; a mesh not found is a warning naming the link, the shape and
+/// where it was looked for, and the robot still loads.
+#[test]
+fn meshes_resolve_through_the_package_path_and_missing_ones_are_warnings() {
+    use boomlab::model::urdf::resolve_mesh;
+    let root = std::env::temp_dir().join(format!("boomlab_meshes_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let mesh = root.join("ws/src/arm_description/meshes/link.stl");
+    std::fs::create_dir_all(mesh.parent().unwrap()).unwrap();
+    std::fs::write(&mesh, b"solid x\nendsolid x\n").unwrap();
+    let urdf_dir = root.join("ws/src/arm_description/urdf");
+    std::fs::create_dir_all(&urdf_dir).unwrap();
+    let pkg = "package://arm_description/meshes/link.stl";
+    // One folder down (a workspace's src), the package itself, or its parent.
+    for r in ["ws", "ws/src/arm_description", "ws/src"] {
+        assert_eq!(
+            resolve_mesh(pkg, &urdf_dir, &[root.join(r)]).as_deref(),
+            Some(mesh.as_path()),
+            "root {r}"
+        );
+    }
+    assert_eq!(resolve_mesh(pkg, &urdf_dir, &[]), None);
+    assert_eq!(
+        resolve_mesh("../meshes/link.stl", &urdf_dir, &[]).map(|p| p.canonicalize().unwrap()),
+        Some(mesh.canonicalize().unwrap())
+    );
+    let abs = format!("file://{}", mesh.display());
+    assert_eq!(
+        resolve_mesh(&abs, &urdf_dir, &[]).as_deref(),
+        Some(mesh.as_path())
+    );
+    // A URDF with one mesh found (relative) and one not: a warning for the second only.
+    let text = r#"<robot name="arm">
+  <link name="base"><visual><geometry><mesh filename="../meshes/link.stl"/></geometry></visual></link>
+  <link name="arm"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><geometry><box size="1 1 1"/></geometry></visual>
+    <visual><geometry><mesh filename="../meshes/gone.stl"/></geometry></visual></link>
+  <joint name="j" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/></joint>
+</robot>"#;
+    let m = load_str(text, &urdf_dir.join("arm.urdf")).unwrap();
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    assert!(
+        m.warnings[0].starts_with("link `arm` visual 1: mesh `../meshes/gone.stl` not found"),
+        "{}",
+        m.warnings[0]
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}

@@ -12,9 +12,14 @@ pub struct Args {
     pub file: PathBuf,
     #[command(flatten)]
     pub overrides: super::SetArgs,
+    /// A folder that `package://NAME/…` mesh paths are looked for in (NAME/… inside it, or it
+    /// being NAME); repeatable, searched before ROS_PACKAGE_PATH.
+    #[arg(long = "package-path", value_name = "DIR")]
+    pub package_path: Vec<PathBuf>,
 }
 
 pub fn run(a: Args) -> Result<ExitCode, Error> {
+    boomlab::model::urdf::set_package_path(a.package_path.clone());
     let file = a.file.display();
     if boomlab::study::sweep::is_sweep_file(&a.file) {
         if !a.overrides.sets.is_empty() {

@@ -86,22 +86,29 @@ impl Lag {
                 sum / m as f64
             })
             .collect();
-        let (best, &s0) = scores
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.total_cmp(b.1))?;
-        let (mut lag, mut min) = (best as f64, s0);
-        if best > 0 && best < max_shift {
-            let (sm, sp) = (scores[best - 1], scores[best + 1]);
-            let curv = sm - 2.0 * s0 + sp;
-            if curv > 0.0 {
-                let x = 0.5 * (sm - sp) / curv;
-                lag += x;
-                min = s0 - 0.25 * (sm - sp) * x;
-            }
-        }
-        Some((lag, min.max(0.0).sqrt()))
+        best_shift(&scores)
     }
+}
+
+/// The shift of the smallest mean square in `scores` (one per shift 0, 1, …), refined to a
+/// fraction of a sample by the parabola through it and its neighbours, and the RMS there.
+fn best_shift(scores: &[f64]) -> Option<(f64, f64)> {
+    let max_shift = scores.len().checked_sub(1)?;
+    let (best, &s0) = scores
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))?;
+    let (mut lag, mut min) = (best as f64, s0);
+    if best > 0 && best < max_shift {
+        let (sm, sp) = (scores[best - 1], scores[best + 1]);
+        let curv = sm - 2.0 * s0 + sp;
+        if curv > 0.0 {
+            let x = 0.5 * (sm - sp) / curv;
+            lag += x;
+            min = s0 - 0.25 * (sm - sp) * x;
+        }
+    }
+    Some((lag, min.max(0.0).sqrt()))
 }
 
 #[cfg(test)]
@@ -130,7 +137,8 @@ mod tests {
         assert!(lag_and_residual(&truth[..30], &est[..30], 20).is_none());
     }
 
-    /// The whole-series formula the streaming one must match to the bit.
+    /// The whole-series sums the streaming ones must match to the bit (the refinement of the
+    /// best shift is shared).
     fn batch(truth: &[f64], est: &[f64], max_shift: usize) -> Option<(f64, f64)> {
         let n = truth.len();
         if est.len() != n || n < 2 * max_shift + 2 {
@@ -154,21 +162,7 @@ mod tests {
             sum / m as f64
         };
         let scores: Vec<f64> = (0..=max_shift).map(ms).collect();
-        let (best, &s0) = scores
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.total_cmp(b.1))?;
-        let (mut lag, mut min) = (best as f64, s0);
-        if best > 0 && best < max_shift {
-            let (sm, sp) = (scores[best - 1], scores[best + 1]);
-            let curv = sm - 2.0 * s0 + sp;
-            if curv > 0.0 {
-                let x = 0.5 * (sm - sp) / curv;
-                lag += x;
-                min = s0 - 0.25 * (sm - sp) * x;
-            }
-        }
-        Some((lag, min.max(0.0).sqrt()))
+        best_shift(&scores)
     }
 
     // Rule: streamed, the delay and residual are bit-for-bit the whole-series formula's, for

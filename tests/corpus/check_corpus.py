@@ -98,9 +98,13 @@ def main() -> int:
     rows = []
     crashed = []
     for source, folder in sources.items():
+        # package:// meshes: the source's own folder and every `share` folder in it (ROS and
+        # cmeel install layouts) are the search roots.
+        roots = [folder] + sorted(p for p in folder.rglob("share") if p.is_dir())
+        pkg = [x for r in roots for x in ("--package-path", str(r))]
         for f in sorted(folder.rglob("*.urdf")):
             try:
-                r = subprocess.run([a.boomlab, "check", str(f)], capture_output=True,
+                r = subprocess.run([a.boomlab, "check", str(f), *pkg], capture_output=True,
                                    text=True, timeout=TIMEOUT_S)
                 code = r.returncode
                 lines = [l for l in r.stderr.splitlines() if l.strip()]
@@ -110,19 +114,22 @@ def main() -> int:
             if code not in (0, 2):
                 crashed.append((f, code, msg))
             p = pin(f) if pin else "not checked"
-            rows.append((source, str(f.relative_to(folder)), code, msg, p, f))
+            meshes = sum("not found" in l for l in r.stderr.splitlines()) if code != "hang" else 0
+            rows.append((source, str(f.relative_to(folder)), code, msg, p, f, meshes))
     with open(work / "results.tsv", "w") as out:
         out.write("source\tfile\tboomlab_exit\tboomlab_message\tpinocchio\n")
         for r in rows:
             out.write("\t".join(str(x).replace("\t", " ") for x in r[:5]) + "\n")
     lines = ["| source | files | boomlab loads | boomlab refuses | Pinocchio loads | "
-             "Pinocchio loads, boomlab refuses |", "|---|---|---|---|---|---|"]
+             "Pinocchio loads, boomlab refuses | loaded with a mesh not found |",
+             "|---|---|---|---|---|---|---|"]
     for source in sources:
         rs = [r for r in rows if r[0] == source]
         lines.append(
             f"| {source} | {len(rs)} | {sum(r[2] == 0 for r in rs)} | "
             f"{sum(r[2] != 0 for r in rs)} | {sum(r[4] == 'loads' for r in rs)} | "
-            f"{sum(r[2] != 0 and r[4] == 'loads' for r in rs)} |")
+            f"{sum(r[2] != 0 and r[4] == 'loads' for r in rs)} | "
+            f"{sum(r[2] == 0 and r[6] > 0 for r in rs)} |")
     lines += ["", "| boomlab's refusal (names and numbers taken out) | files |", "|---|---|"]
     for why, n in collections.Counter(reason(r[3], r[5]) for r in rows if r[2] != 0).most_common():
         lines.append(f"| {why} | {n} |")
