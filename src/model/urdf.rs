@@ -38,10 +38,10 @@ pub type MassOverrides = std::collections::BTreeMap<String, f64>;
 pub fn load_str_with(text: &str, file: &Path, masses: &MassOverrides) -> Result<MachineModel> {
     let err = |issue: UrdfIssue| Error::urdf(file, issue);
     check_depth(text).map_err(err)?;
-    let mut robot = urdf_rs::read_from_string(text).map_err(|e| {
+    let mut robot = parse_guarded(text).map_err(|e| {
         err(UrdfIssue::msg(format!(
             "not a valid URDF: {}",
-            one_line(&e.to_string())
+            one_line(&e)
         )))
     })?;
     for (name, &m) in masses {
@@ -76,6 +76,40 @@ pub fn load_str_with(text: &str, file: &Path, masses: &MassOverrides) -> Result<
     let mut model = convert(&robot, &compliance).map_err(err)?;
     model.warnings.extend(missing_meshes(&robot, file));
     Ok(model)
+}
+
+thread_local! {
+    /// Set while the URDF parser runs: its panics are caught and reported, not printed.
+    static PARSING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// urdf-rs on `text`, with any panic inside it (its XML layer panics on some malformed
+/// namespace declarations, e.g. `xmlns:xmlns`, found by fuzzing) turned into an error; the
+/// process's panic hook stays silent for it.
+fn parse_guarded(text: &str) -> std::result::Result<urdf_rs::Robot, String> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !PARSING.with(|p| p.get()) {
+                previous(info)
+            }
+        }));
+    });
+    PARSING.with(|p| p.set(true));
+    let result = std::panic::catch_unwind(|| urdf_rs::read_from_string(text));
+    PARSING.with(|p| p.set(false));
+    match result {
+        Ok(parsed) => parsed.map_err(|e| e.to_string()),
+        Err(payload) => {
+            let why = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "an internal error".into());
+            Err(format!("the XML parser failed ({why})"))
+        }
+    }
 }
 
 /// Folders that `package://NAME/…` mesh paths are looked for in before `ROS_PACKAGE_PATH`
