@@ -285,3 +285,34 @@ fn a_scene_without_faults_has_no_health_columns_and_bad_entries_are_named() {
         "faults.0.start_s",
     );
 }
+
+#[test]
+fn the_hold_fallback_closes_every_valve_once_the_fed_back_estimate_is_flagged() {
+    // Rule: with `estimation.fallback = "hold"`, from the tick the MEMS estimate is flagged (a
+    // burst of lost frames on link1_p at 5 s, flagged at 5.010 s) every valve command is 0 to
+    // the end of the run, which still finishes; before it the loop commands as usual.
+    let burst = FaultScene {
+        probability: Some(1.0),
+        ..fault(FaultKind::FrameLoss, Some("link1_p"))
+    };
+    let (rec, s) = run(vec![burst], &["estimation.fallback=\"hold\""]);
+    let flagged = s.faults[0].flagged_at_s.expect("flagged");
+    assert!((flagged - 5.01).abs() < 1e-9, "{flagged}");
+    let t = rec.series(Channel::Time);
+    let fallback = rec.series(Channel::Fallback);
+    for joint in ["lift_u", "tilt_u"] {
+        let u = rec.column(joint);
+        let moving = t
+            .iter()
+            .zip(&u)
+            .filter(|(&ti, _)| ti > 1.0 && ti < 5.0)
+            .any(|(_, &v)| v.abs() > 1e-3);
+        assert!(moving, "{joint} never commanded before the fault");
+        for ((&ti, &v), &f) in t.iter().zip(&u).zip(&fallback) {
+            if ti > flagged + 1e-9 {
+                assert_eq!(v, 0.0, "{joint} at {ti}: {v}");
+                assert_eq!(f, 1.0, "fallback column at {ti}");
+            }
+        }
+    }
+}
