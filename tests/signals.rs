@@ -206,3 +206,70 @@ fn sigterm_stops_tune_with_one_line() {
     assert!(!preset.exists(), "a stopped tune wrote its preset");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Rule: in a sweep that keeps its cases' files, a case whose file fills the disk (its
+/// telemetry.csv on /dev/full) is recorded as failed with the one-line error naming that file,
+/// its other files finished and its summary saying `error`; the other cases and the tables
+/// are whole.
+#[test]
+fn a_full_disk_fails_the_sweep_case_naming_the_file() {
+    if !Path::new("/dev/full").exists() {
+        eprintln!("no /dev/full here: skipped");
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("boomlab_full_sweep_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/slurm/small.toml");
+    let bin = env!("CARGO_BIN_EXE_boomlab");
+    // A first folder gives the sweep's manifest, so that the second, holding the planted
+    // file, is the same sweep's folder.
+    let first = dir.join("first");
+    let ok = Command::new(bin)
+        .args(["sweep", file.to_str().unwrap(), "--jobs", "2", "--out"])
+        .arg(&first)
+        .output()
+        .unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let out = dir.join("full");
+    let case = out.join("cases/000003");
+    std::fs::create_dir_all(&case).unwrap();
+    std::fs::copy(first.join("sweep.json"), out.join("sweep.json")).unwrap();
+    std::os::unix::fs::symlink("/dev/full", case.join("telemetry.csv")).unwrap();
+    let o = Command::new(bin)
+        .args([
+            "sweep",
+            file.to_str().unwrap(),
+            "--jobs",
+            "2",
+            "--keep",
+            "telemetry",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("cases/000003.json")).unwrap())
+            .unwrap();
+    assert_eq!(record["status"], "failed");
+    let e = record["error"].as_str().unwrap();
+    assert!(
+        e.contains("cases/000003/telemetry.csv") && e.contains("No space left"),
+        "{e}"
+    );
+    assert_eq!(summary(&case)["status"], "error");
+    assert!(!rows(&case.join("sensors.csv")).is_empty());
+    let results = rows(&out.join("results.csv"));
+    assert_eq!(results.len(), 8);
+    let ok_cases = results
+        .iter()
+        .filter(|r| r.iter().any(|v| v == "ok"))
+        .count();
+    assert_eq!(ok_cases, 7);
+    let _ = std::fs::remove_dir_all(&dir);
+}
