@@ -36,6 +36,15 @@ fn signalled(args: &[String], signal: &str, after: Duration) -> std::process::Ou
     child.wait_with_output().unwrap()
 }
 
+/// Whether this machine has /dev/full (the full-disk tests need it; they say so when skipped).
+fn has_dev_full() -> bool {
+    let there = Path::new("/dev/full").exists();
+    if !there {
+        eprintln!("no /dev/full here: skipped");
+    }
+    there
+}
+
 fn rows(p: &Path) -> Vec<csv::StringRecord> {
     csv::Reader::from_path(p)
         .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
@@ -134,8 +143,7 @@ fn sigint_stops_a_sweeps_running_cases_unrecorded() {
 /// recording are finished up to the stop, summary.json says `error` naming the file.
 #[test]
 fn a_full_disk_stops_the_run_naming_the_file() {
-    if !Path::new("/dev/full").exists() {
-        eprintln!("no /dev/full here: skipped");
+    if !has_dev_full() {
         return;
     }
     let out = std::env::temp_dir().join(format!("boomlab_full_{}", std::process::id()));
@@ -213,8 +221,7 @@ fn sigterm_stops_tune_with_one_line() {
 /// are whole.
 #[test]
 fn a_full_disk_fails_the_sweep_case_naming_the_file() {
-    if !Path::new("/dev/full").exists() {
-        eprintln!("no /dev/full here: skipped");
+    if !has_dev_full() {
         return;
     }
     let dir = std::env::temp_dir().join(format!("boomlab_full_sweep_{}", std::process::id()));

@@ -62,6 +62,8 @@ pub struct FaultRuntime {
     received: Vec<[f64; 4]>,
     chip_fresh_t: Vec<f64>,
     repeats: Vec<usize>,
+    /// Scratch: whether each chip's frame of this sample arrives.
+    fresh: Vec<bool>,
     /// Whether a frozen chip can be told from a quiet one (the chips have noise).
     frozen_check: bool,
     /// Per fault: the frame a frozen chip repeats.
@@ -153,6 +155,7 @@ impl FaultRuntime {
             received,
             chip_fresh_t: vec![0.0; n_chips],
             repeats: vec![0; n_chips],
+            fresh: vec![true; n_chips],
             frozen_check,
             frozen: vec![None; faults.len()],
             encoder_fresh_t: vec![0.0; joints.len()],
@@ -183,7 +186,7 @@ impl FaultRuntime {
     /// leave the last received one; the faults of the other kinds change the frame.
     pub fn receive_chips(&mut self, t: f64, sensors: &mut SensorSuite) {
         let n = self.received.len();
-        let mut fresh = vec![true; n];
+        self.fresh.fill(true);
         for (k, f) in self.faults.iter().enumerate() {
             let Target::Chip(i) = self.targets[k] else {
                 continue;
@@ -197,7 +200,7 @@ impl FaultRuntime {
             match f.kind {
                 FaultKind::FrameLoss => {
                     if self.rngs[k].random::<f64>() < f.probability() {
-                        fresh[i] = false;
+                        self.fresh[i] = false;
                     }
                 }
                 FaultKind::Frozen => {
@@ -213,7 +216,7 @@ impl FaultRuntime {
             }
         }
         for i in 0..n {
-            if fresh[i] {
+            if self.fresh[i] {
                 let same = sensors.measured[i]
                     .iter()
                     .zip(&self.received[i])
@@ -293,8 +296,8 @@ impl FaultRuntime {
 
     /// The health of every estimator at tick time `t` from its estimate, the encoder readings
     /// and the data ages; raises the tracking alarm from the fed-back state and the
-    /// references; reports the first flag of each fault acting now. Returns whether the
-    /// fallback acts from this tick on.
+    /// references and the valve alarm from the spools; reports the first flag of each fault
+    /// acting now; latches the fallback once the fed-back estimator is flagged.
     pub fn monitor(
         &mut self,
         t: f64,
@@ -304,7 +307,7 @@ impl FaultRuntime {
         fb: &[JointEstimate],
         q_ref: Option<&[f64]>,
         actuators: &[ActuatorSlot],
-    ) -> bool {
+    ) {
         let h = &self.health;
         let armed = t >= h.arm_s;
         let chip_age = self.chip_fresh_t.iter().map(|&f| t - f).fold(0.0, f64::max);
@@ -330,11 +333,7 @@ impl FaultRuntime {
                     .iter()
                     .zip(encoder_angles)
                     .any(|(est, &enc)| (est.q - enc).abs() > h.consistency_rad);
-            st.inconsistent_since = match (disagrees && armed, st.inconsistent_since) {
-                (true, None) => Some(t),
-                (true, since) => since,
-                (false, _) => None,
-            };
+            st.inconsistent_since = since(st.inconsistent_since, disagrees && armed, t);
             st.flag = if age > self.max_age_s {
                 Some(format!("{}: data {:.3} s old", e.name(), age))
             } else if let (true, Some(c)) = (mems, frozen_chip) {
@@ -354,23 +353,15 @@ impl FaultRuntime {
                     .zip(fb)
                     .any(|(r, f)| (r - f.q).abs() > h.tracking_rad)
             });
-        self.tracking_since = match (off_track, self.tracking_since) {
-            (true, None) => Some(t),
-            (true, since) => since,
-            (false, _) => None,
-        };
+        self.tracking_since = since(self.tracking_since, off_track, t);
         self.tracking_alarm = self.tracking_since.is_some_and(|s| t - s >= h.tracking_s);
         // A valve's spool position (its on-board electronics' feedback) against the last
         // command it was given.
         self.valve_flag = None;
-        for (a, since) in actuators.iter().zip(&mut self.spool_off_since) {
+        for (a, off_since) in actuators.iter().zip(&mut self.spool_off_since) {
             let off = armed && (a.u - a.state.spool).abs() > h.spool_error;
-            *since = match (off, *since) {
-                (true, None) => Some(t),
-                (true, s) => s,
-                (false, _) => None,
-            };
-            if self.valve_flag.is_none() && since.is_some_and(|s| t - s >= h.spool_error_s) {
+            *off_since = since(*off_since, off, t);
+            if self.valve_flag.is_none() && off_since.is_some_and(|s| t - s >= h.spool_error_s) {
                 self.valve_flag = Some(format!(
                     "valve {}: spool {:.3} off its command",
                     a.name,
@@ -397,7 +388,6 @@ impl FaultRuntime {
         if self.estimators[feedback].flag.is_some() && self.fallback != Fallback::None {
             self.fallback_active = true;
         }
-        self.fallback_active
     }
 
     /// Whether the fallback feeds back the encoder (and which estimator that is).
@@ -433,5 +423,15 @@ impl FaultRuntime {
     /// Each fault's window [start, end) (s), for the statistics.
     pub fn windows(&self) -> Vec<(f64, f64)> {
         self.faults.iter().map(|f| (f.start_s, f.end_s())).collect()
+    }
+}
+
+/// Since when a condition has held, at time `t`: kept while it holds, started when it begins,
+/// cleared when it ends.
+fn since(started: Option<f64>, holds: bool, t: f64) -> Option<f64> {
+    match (holds, started) {
+        (true, None) => Some(t),
+        (true, s) => s,
+        (false, _) => None,
     }
 }

@@ -451,6 +451,11 @@ impl RunStats {
         }
     }
 
+    /// Whether the plan holds a stability test (a closed-loop run: actuated joints).
+    pub fn closed_loop(&self) -> bool {
+        !self.plan.actuated.is_empty()
+    }
+
     /// The stability test of a closed-loop run that ended `ok` or not, over the plan's actuated
     /// joints.
     pub fn stability(&self, ok: bool) -> Stability {

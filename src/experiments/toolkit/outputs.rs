@@ -59,8 +59,7 @@ pub fn summarize_stats(sim: &Sim, stats: &RunStats, result: &Result<()>, wall_s:
     let sim_time = sim.time_s();
     let e_c = stats.e_c();
     let drive = sim.drive_outcome();
-    let closed_loop = (sim.path().is_some() && !sim.actuators().is_empty())
-        .then(|| stats.stability(result.is_ok()));
+    let closed_loop = stats.closed_loop().then(|| stats.stability(result.is_ok()));
     Summary {
         scene: sim.scene().name.clone(),
         seed: sim.scene().seed,
