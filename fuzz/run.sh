@@ -39,4 +39,3 @@ for t in urdf scene set sweep; do
     -runs="$runs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
     2>&1 | tee "fuzz/$t.log" | grep -E "stat::number_of_executed_units|Done|crash|ERROR" || true
 done
-rm -f scenes/sweeps/.fuzz-*.toml
