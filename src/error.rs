@@ -63,6 +63,16 @@ pub enum Error {
     #[error("{}interrupted by {}", .t_s.map_or(String::new(), |t| format!("t = {t:.4} s: ")), signal_name(*.signal))]
     Interrupted { t_s: Option<f64>, signal: i32 },
 
+    /// The outside controller on the lockstep socket failed (a malformed or unexpected frame,
+    /// a closed connection, a command that came too late under `on_timeout = "stop"`): its
+    /// address, the tick and its time if the run had started, what went wrong.
+    #[error("controller {address}: {}{msg}", .tick.map_or(String::new(), |(k, t)| format!("tick {k} (t = {t:.4} s): ")))]
+    Controller {
+        address: String,
+        tick: Option<(u64, f64)>,
+        msg: String,
+    },
+
     /// Output files that could not be written (each message names its file).
     #[error("{}", .0.join("; "))]
     Outputs(Vec<String>),

@@ -33,6 +33,22 @@ pub struct Args {
     /// Stream the run live to a running Rerun viewer [default URL: rerun+http://127.0.0.1:9876/proxy].
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = boomlab::viz::DEFAULT_URL)]
     pub connect: Option<String>,
+    /// Hand the valves to an outside controller on a lockstep socket: listen on ADDR
+    /// (tcp://HOST:PORT, port 0 picks one, or unix:PATH), send it each tick's observation and
+    /// wait for its command (README: "Bring your own controller"). The address is printed to
+    /// stderr once the run listens.
+    #[arg(long, value_name = "ADDR")]
+    pub controller: Option<String>,
+    /// The lockstep socket's frames: little-endian binary, or one JSON object per line.
+    #[arg(long, value_enum, default_value = "binary", requires = "controller")]
+    pub controller_format: boomlab::experiments::toolkit::lockstep::protocol::Format,
+}
+
+/// Tells where the run listens (stderr, so that stdout stays the run's report).
+fn announce(address: &str) {
+    use std::io::Write;
+    eprintln!("waiting for the controller on {address}");
+    let _ = std::io::stderr().flush();
 }
 
 pub fn run(args: Args) -> Result<ExitCode, Error> {
@@ -45,8 +61,19 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
         save,
         spawn,
         connect,
+        controller,
+        controller_format,
     } = args;
     let src = source(&scene)?;
+    let controller = controller
+        .map(|a| {
+            Ok::<_, Error>(boomlab::experiments::run::ExternalController {
+                address: boomlab::experiments::toolkit::lockstep::Address::parse(&a)?,
+                format: controller_format,
+                announce,
+            })
+        })
+        .transpose()?;
     // SIGINT or SIGTERM stop the loop at the next tick; the outputs are written as after any
     // stop (a second signal ends the process at once).
     super::stop_runs_on_signals()?;
@@ -63,6 +90,7 @@ pub fn run(args: Args) -> Result<ExitCode, Error> {
                 ..Default::default()
             },
             no_record,
+            controller,
         },
     )?;
     for e in &outcome.sink_errors {

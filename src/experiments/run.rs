@@ -4,6 +4,8 @@
 use std::path::PathBuf;
 
 use crate::error::{Error, Result};
+use crate::experiments::toolkit::lockstep::{self, protocol::Format, Address, Server};
+use crate::experiments::toolkit::outputs::RunOutputs;
 pub use crate::experiments::toolkit::outputs::{run_loaded, RunOutcome};
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
@@ -21,6 +23,17 @@ pub struct RunOptions {
     pub record: RecordOptions,
     /// No default `DIR/recording.rrd`.
     pub no_record: bool,
+    /// An outside controller on the lockstep socket instead of the scene's controller slot.
+    pub controller: Option<ExternalController>,
+}
+
+/// Where the outside controller connects, and how its frames are written.
+#[derive(Clone, Debug)]
+pub struct ExternalController {
+    pub address: Address,
+    pub format: Format,
+    /// Told the address a client dials once the run listens (the system's port for port 0).
+    pub announce: fn(&str),
 }
 
 /// Loads, runs and writes a scene. `Err` means bad input (nothing was simulated).
@@ -47,5 +60,26 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     if record.save.is_none() && !opts.no_record {
         record.save = Some(viz::default_rrd_path(&out_dir));
     }
-    Ok(run_loaded(&mut sim, out_dir, &record))
+    let Some(ext) = &opts.controller else {
+        return Ok(run_loaded(&mut sim, out_dir, &record));
+    };
+    let server = Server::bind(&ext.address, ext.format)?;
+    (ext.announce)(&server.address);
+    sim.detach_controller();
+    let timing = sim.scene().external.clone();
+    let mut outputs = RunOutputs::open(&sim, out_dir, &record);
+    let mut conn = None;
+    let result = sim
+        .begin(&mut outputs)
+        .and_then(|()| server.accept(timing.connect_timeout_s))
+        .and_then(|c| {
+            outputs.restart_clock();
+            lockstep::run(&mut sim, conn.insert(c), &timing, &mut outputs)
+        });
+    let ticks = outputs.rows();
+    if let Some(c) = conn.as_mut() {
+        c.end(ticks, &result);
+    }
+    let summary = conn.map(|c| c.summary());
+    Ok(outputs.finish_with(&sim, result, |s| s.controller = summary))
 }

@@ -86,6 +86,44 @@ pub struct Scene {
     /// Faults on the machine (`[[faults]]`; see [`faults::FaultScene`]).
     #[serde(default)]
     pub faults: Vec<faults::FaultScene>,
+    /// An outside controller on the lockstep socket (`boomlab run --controller ADDR`).
+    #[serde(default)]
+    pub external: External,
+}
+
+/// What the lockstep socket does when the outside controller's command for a tick is late.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnTimeout {
+    /// Keep the last command the controller sent (zero before its first).
+    Hold,
+    /// Close every valve for the tick (the `hold` fallback's action): the cylinders lock.
+    Close,
+    /// End the run with an error naming the tick.
+    Stop,
+}
+
+/// The lockstep socket's timing (`[external]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct External {
+    /// How long a tick waits for the controller's command (s, wall clock), > 0.
+    pub timeout_s: f64,
+    /// What a tick whose command is late does; the late command, when it comes, is
+    /// recognised by its tick count and dropped.
+    pub on_timeout: OnTimeout,
+    /// How long the run waits for the controller to connect (s, wall clock), > 0.
+    pub connect_timeout_s: f64,
+}
+
+impl Default for External {
+    fn default() -> Self {
+        External {
+            timeout_s: 1.0,
+            on_timeout: OnTimeout::Close,
+            connect_timeout_s: 60.0,
+        }
+    }
 }
 
 /// A compliant joint's lumped mode, as a frequency and a damping ratio. Both are *clamped*

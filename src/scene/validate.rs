@@ -14,7 +14,12 @@ impl Scene {
         self.validate_actuators(model)?;
         self.validate_ripple(model)?;
         self.validate_loops(model)?;
-        self.validate_faults(model)
+        self.validate_faults(model)?;
+        Invalid::positive_finite(self.external.timeout_s, "external.timeout_s")?;
+        Invalid::positive_finite(
+            self.external.connect_timeout_s,
+            "external.connect_timeout_s",
+        )
     }
 
     /// Checks the faults and the health monitor's settings.

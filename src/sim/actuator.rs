@@ -44,10 +44,11 @@ pub struct ActuatorSlot {
 impl ActuatorSlot {
     /// The open-loop command of an actuator's scene signals at time t (their sum, within ±1).
     pub fn scene_command(&self, t: f64) -> f64 {
+        // From +0: `sum` starts at −0, so a joint without inputs would be commanded −0
+        // (written `-0`), which an outside controller's 0 would not reproduce.
         self.signals
             .iter()
-            .map(|s| s.value(t))
-            .sum::<f64>()
+            .fold(0.0, |acc, s| acc + s.value(t))
             .clamp(-1.0, 1.0)
     }
 }

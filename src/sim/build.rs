@@ -98,6 +98,7 @@ impl Sim {
             sensor_row: Vec::new(),
             path: None,
             control: None,
+            sensed: false,
             q_ref: Vec::new(),
             tip_ref: [0.0; 2],
             e_c: 0.0,
@@ -157,11 +158,7 @@ impl Sim {
         );
         // The lag the MEMS estimators predict over: the chips' mean latency plus the gyro
         // filter's group delay.
-        let lag = sim.chip_latency_s()
-            + sim
-                .sensors
-                .as_ref()
-                .map_or(0.0, |s| s.errors.gyro.group_delay_s(s.rate_hz));
+        let lag = sim.estimator_lag_s();
         for &kind in &kinds {
             let e = estimation::build(
                 kind,

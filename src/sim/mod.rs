@@ -12,12 +12,16 @@
 mod actuator;
 mod build;
 pub mod faults;
+mod observe;
 mod rows;
+mod stages;
 mod step;
 
 use nalgebra::Vector3;
 
 pub use actuator::{anchor_length, ActuatorSlot, BodyPoint};
+pub use observe::{ObsGroup, ObsLayout};
+pub use stages::{EstimatorStage, FeedbackStage};
 
 use crate::control::loops::{ControlLoop, DriveOutcome, LoopInput};
 use crate::control::path::PathRef;
@@ -83,8 +87,11 @@ pub struct Sim {
     sensor_row: Vec<f64>,
     /// The path being tracked, its joint and tip references and the tracking error e_c (m).
     path: Option<PathRef>,
-    /// The one controller slot: joint controllers, the drive controller or the wire loop.
+    /// The one controller slot: joint controllers, the drive controller or the wire loop
+    /// (empty once [`Sim::detach_controller`] hands the valves to an outside controller).
     control: Option<Box<dyn ControlLoop>>,
+    /// Whether this tick's [`Sim::sense`] ran.
+    sensed: bool,
     q_ref: Vec<f64>,
     tip_ref: [f64; 2],
     e_c: f64,
@@ -391,35 +398,41 @@ impl Sim {
         self.physics.mechanical_energy(&self.model) + self.model.spring_energy(&self.q)
     }
 
-    /// One control tick: hold `u` (one per actuator) where the controller slot does not
-    /// command the joint, emit the row at the tick's start, step.
+    /// One control tick: [`Sim::sense`], then [`Sim::act`] on `u` (which senses the tick
+    /// itself where it was not sensed yet).
     pub fn tick(&mut self, u: &[f64], sink: &mut dyn Sink) -> Result<()> {
-        if u.len() != self.actuators.len() {
-            return Err(Error::experiment(
-                "tick",
-                format!(
-                    "{} valve inputs for {} actuators ({})",
-                    u.len(),
-                    self.actuators.len(),
-                    self.actuators
-                        .iter()
-                        .map(|a| a.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            ));
+        self.act(u, sink)
+    }
+
+    /// The tick's first half, what a controller sees before it acts: the hydraulic faults
+    /// of the tick, the sensors read into every estimator, the fed-back estimate, the
+    /// references and the position sensors' readings. Once per tick: a second call before
+    /// [`Sim::act`] does nothing, so [`Sim::observe_into`] may be read in between as often as
+    /// wanted.
+    pub fn sense(&mut self) {
+        if self.sensed {
+            return;
         }
         if let Some(f) = &self.faults {
             f.apply_hydraulics(self.t_s, &mut self.actuators);
         }
         self.estimate();
-        let mut cmd = std::mem::take(&mut self.cmd);
-        cmd.clear();
-        cmd.extend_from_slice(u);
         self.update_reference();
         for (p, r) in self.positions.iter_mut().zip(&mut self.position_readings) {
             *r = p.read(&self.q, &self.qd, &self.qdd);
         }
+        self.sensed = true;
+    }
+
+    /// The tick's second half (after [`Sim::sense`], which it calls if the tick was not
+    /// sensed yet): hold `u` (one per actuator) where the controller slot does not command
+    /// the joint, emit the row at the tick's start, step.
+    pub fn act(&mut self, u: &[f64], sink: &mut dyn Sink) -> Result<()> {
+        self.check_inputs(u)?;
+        self.sense();
+        let mut cmd = std::mem::take(&mut self.cmd);
+        cmd.clear();
+        cmd.extend_from_slice(u);
         let n = self.model.joints.len();
         self.u_joint.fill(None);
         if let Some(control) = &mut self.control {
@@ -469,10 +482,31 @@ impl Sim {
                 sink.sensor_row(&self.sensor_row)?;
             }
         }
+        self.sensed = false;
         for _ in 0..self.steps_per_tick {
             self.physics_step()?;
         }
         Ok(())
+    }
+
+    /// An error unless `u` has one valve input per actuator (nothing is changed either way).
+    pub fn check_inputs(&self, u: &[f64]) -> Result<()> {
+        if u.len() == self.actuators.len() {
+            return Ok(());
+        }
+        Err(Error::experiment(
+            "tick",
+            format!(
+                "{} valve inputs for {} actuators ({})",
+                u.len(),
+                self.actuators.len(),
+                self.actuators
+                    .iter()
+                    .map(|a| a.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ))
     }
 
     /// The path's references at the current time (or the initial pose held), and e_c.
@@ -493,12 +527,19 @@ impl Sim {
         (self.scene.duration_s * self.scene.rates.control_hz).round() as usize
     }
 
-    /// Runs the scene's open-loop inputs for its whole duration.
-    pub fn run(&mut self, sink: &mut dyn Sink) -> Result<()> {
+    /// Announces the telemetry's (and the sensors') columns to `sink`: what a loop of
+    /// [`Sim::tick`]s writing into it starts with.
+    pub fn begin(&self, sink: &mut dyn Sink) -> Result<()> {
         sink.begin(&self.columns)?;
         if self.sensors.is_some() {
             sink.begin_sensors(&self.sensor_columns)?;
         }
+        Ok(())
+    }
+
+    /// Runs the scene's open-loop inputs for its whole duration.
+    pub fn run(&mut self, sink: &mut dyn Sink) -> Result<()> {
+        self.begin(sink)?;
         let ticks = self.total_ticks();
         let dt_c = 1.0 / self.scene.rates.control_hz;
         let mut u = vec![0.0; self.actuators.len()];

@@ -107,11 +107,23 @@ impl StatsSink {
         }
     }
 
+    /// The rows received so far.
+    pub fn rows(&self) -> usize {
+        self.stats.as_ref().map_or(0, |s| s.rows())
+    }
+
     /// The statistics of the rows received (none if the run never began).
     pub fn into_stats(self) -> RunStats {
         match (self.stats, self.plan) {
             (Some(s), _) => s,
-            (None, plan) => RunStats::new(plan.unwrap_or_default(), &Columns::default()),
+            // No columns: no actuated joint's stability to judge either.
+            (None, plan) => RunStats::new(
+                StatsPlan {
+                    actuated: Vec::new(),
+                    ..plan.unwrap_or_default()
+                },
+                &Columns::default(),
+            ),
         }
     }
 }

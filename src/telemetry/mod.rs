@@ -13,7 +13,7 @@ pub use files::{CsvSink, StatsSink, Tee};
 pub use sink::{NullSink, Recording, Sink};
 pub use stats::{e_c_of, RunStats, StatsPlan};
 pub use summary::{
-    ComplianceSummary, EstimateSummary, FaultSummary, JointSummary, SegmentSummary, Summary,
-    MAX_ESTIMATE_LAG_S,
+    ComplianceSummary, ControllerSummary, EstimateSummary, FaultSummary, JointSummary,
+    SegmentSummary, Summary, MAX_ESTIMATE_LAG_S,
 };
 pub use writer::{CsvWriter, FLUSH_EVERY};

@@ -112,6 +112,27 @@ pub struct Summary {
     /// the largest e_c while it acted.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<FaultSummary>,
+    /// Runs with an outside controller on the lockstep socket: how its ticks went (wall-clock
+    /// figures, so not reproducible).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ControllerSummary>,
+}
+
+/// The lockstep socket's account of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ControllerSummary {
+    /// The address the run listened on, and the frame format (`binary` or `json`).
+    pub address: String,
+    pub format: String,
+    /// Ticks whose command came in time, ticks that timed out (and got `external.on_timeout`),
+    /// and late commands recognised by their tick count and dropped.
+    pub commands: u64,
+    pub timeouts: u64,
+    pub late_frames: u64,
+    /// Wall time from sending an observation to receiving its command: median and 99th
+    /// percentile over the ticks that got one (µs).
+    pub round_trip_median_us: Option<f64>,
+    pub round_trip_p99_us: Option<f64>,
 }
 
 /// A fault's report in `summary.json`.

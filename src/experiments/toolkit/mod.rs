@@ -1,7 +1,9 @@
 //! What several experiments share: open-loop runs, Table I, closed-loop path runs, draw-wire
-//! records, a run's summary and files, and the paper's figures.
+//! records, a run's summary and files, the lockstep socket for outside controllers, and the
+//! paper's figures.
 
 pub mod figures;
+pub mod lockstep;
 pub mod open_loop;
 pub mod outputs;
 pub mod path;

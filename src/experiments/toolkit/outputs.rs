@@ -8,7 +8,7 @@ use crate::sim::Sim;
 use crate::telemetry::stats::Deflection;
 use crate::telemetry::{
     ComplianceSummary, CsvSink, FaultSummary, Recording, RunStats, Sink, StatsPlan, StatsSink,
-    Summary, Tee,
+    Summary,
 };
 use crate::viz::{self, RecordOptions, RerunSink, Scenery};
 
@@ -102,6 +102,7 @@ pub fn summarize_stats(sim: &Sim, stats: &RunStats, result: &Result<()>, wall_s:
                 ..r.clone()
             })
             .collect(),
+        controller: None,
     }
 }
 
@@ -182,63 +183,136 @@ pub struct RunOutcome {
     pub write_errors: Vec<String>,
 }
 
-/// Runs a built simulation with the Rerun sinks of `record` (none: no recording) and writes
-/// its outputs into `out_dir` (which exists) as the run goes: `telemetry.csv` and
-/// `sensors.csv` row by row, the `.rrd` in blocks, `summary.json` at the end, however the run
-/// ended. A file that cannot be written stops the run with an error naming it; the others are
-/// still finished.
+/// A run's outputs as one sink: the statistics for `summary.json`, the Rerun recording (if
+/// asked for) and the CSV files, fed in that order, each row as it comes. A loop of
+/// [`Sim::tick`]s (or [`Sim::sense`] and [`Sim::act`] with an outside controller between)
+/// writes into it after [`Sim::begin`]; [`RunOutputs::finish`] writes the rest however the
+/// run ended.
+pub struct RunOutputs {
+    out_dir: PathBuf,
+    stats: StatsSink,
+    csv: CsvSink,
+    rerun: Option<RerunSink>,
+    rrd: Option<PathBuf>,
+    sink_errors: Vec<String>,
+    start: Instant,
+}
+
+impl RunOutputs {
+    /// Opens the outputs of `sim`'s run in `out_dir` (which exists) with the Rerun sinks of
+    /// `record` (none: no recording); the wall clock of the summary starts here.
+    pub fn open(sim: &Sim, out_dir: PathBuf, record: &RecordOptions) -> RunOutputs {
+        let scene = sim.scene();
+        let record = &RecordOptions {
+            footer: Some(
+                scene
+                    .output
+                    .rrd_footer
+                    .unwrap_or(scene.duration_s <= crate::scene::Output::FOOTER_UP_TO_S),
+            ),
+            ..record.clone()
+        };
+        let (stream, sink_errors) = viz::open_stream(&scene.name, record);
+        let rrd = stream
+            .as_ref()
+            .and(record.save.clone())
+            .filter(|p| p.exists());
+        let live = record.spawn || record.connect.is_some();
+        let rerun =
+            stream.map(|s| RerunSink::new(s, Scenery::of(sim), scene.rates.control_hz, live));
+        RunOutputs {
+            stats: StatsSink::new(stats_plan(sim)),
+            csv: CsvSink::new(&out_dir),
+            out_dir,
+            rerun,
+            rrd,
+            sink_errors,
+            start: Instant::now(),
+        }
+    }
+
+    /// Finishes the files, writes `summary.json` for `result` (how the loop ended) and
+    /// finalises the recording (after an error too, so that it is valid up to there).
+    pub fn finish(self, sim: &Sim, result: Result<()>) -> RunOutcome {
+        self.finish_with(sim, result, |_| {})
+    }
+
+    /// [`RunOutputs::finish`] with `amend` completing the summary before it is written.
+    pub fn finish_with(
+        mut self,
+        sim: &Sim,
+        result: Result<()>,
+        amend: impl FnOnce(&mut Summary),
+    ) -> RunOutcome {
+        if let (Err(e), Some(r)) = (&result, self.rerun.as_mut()) {
+            r.note_error(sim.time_s(), &e.to_string());
+        }
+        let wall = self.start.elapsed().as_secs_f64();
+        let mut write_errors = self.csv.finish();
+        let mut summary = summarize_stats(sim, &self.stats.into_stats(), &result, wall);
+        amend(&mut summary);
+        if let Err(e) = summary.write(&self.out_dir.join("summary.json")) {
+            write_errors.push(e.to_string());
+        }
+        if let Some(sink) = self.rerun.as_mut() {
+            if let Err(e) = sink.finish() {
+                self.sink_errors.push(e.to_string());
+            }
+        }
+        RunOutcome {
+            out_dir: self.out_dir,
+            summary,
+            has_sensors: self.csv.has_sensors(),
+            error: result.err(),
+            rrd: self.rrd,
+            sink_errors: self.sink_errors,
+            write_errors,
+        }
+    }
+
+    /// Starts the summary's wall clock again (after a wait that is not the run's, such as
+    /// for a controller to connect).
+    pub fn restart_clock(&mut self) {
+        self.start = Instant::now();
+    }
+
+    /// The telemetry rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.stats.rows() as u64
+    }
+
+    /// The sinks in feeding order.
+    fn sinks(&mut self) -> impl Iterator<Item = &mut dyn Sink> {
+        let stats: &mut dyn Sink = &mut self.stats;
+        let csv: &mut dyn Sink = &mut self.csv;
+        std::iter::once(stats)
+            .chain(self.rerun.as_mut().map(|r| r as &mut dyn Sink))
+            .chain(std::iter::once(csv))
+    }
+}
+
+impl Sink for RunOutputs {
+    fn begin(&mut self, columns: &crate::telemetry::Columns) -> Result<()> {
+        self.sinks().try_for_each(|s| s.begin(columns))
+    }
+    fn row(&mut self, values: &[f64]) -> Result<()> {
+        self.sinks().try_for_each(|s| s.row(values))
+    }
+    fn begin_sensors(&mut self, columns: &[String]) -> Result<()> {
+        self.sinks().try_for_each(|s| s.begin_sensors(columns))
+    }
+    fn sensor_row(&mut self, values: &[f64]) -> Result<()> {
+        self.sinks().try_for_each(|s| s.sensor_row(values))
+    }
+}
+
+/// Runs a built simulation on its scene's inputs and controller slot with the Rerun sinks of
+/// `record` (none: no recording) and writes its outputs into `out_dir` (which exists) as the
+/// run goes: `telemetry.csv` and `sensors.csv` row by row, the `.rrd` in blocks,
+/// `summary.json` at the end, however the run ended. A file that cannot be written stops the
+/// run with an error naming it; the others are still finished.
 pub fn run_loaded(sim: &mut Sim, out_dir: PathBuf, record: &RecordOptions) -> RunOutcome {
-    let scene = sim.scene().clone();
-    let record = &RecordOptions {
-        footer: Some(
-            scene
-                .output
-                .rrd_footer
-                .unwrap_or(scene.duration_s <= crate::scene::Output::FOOTER_UP_TO_S),
-        ),
-        ..record.clone()
-    };
-    let (stream, mut sink_errors) = viz::open_stream(&scene.name, record);
-    let rrd = stream
-        .as_ref()
-        .and(record.save.clone())
-        .filter(|p| p.exists());
-    let live = record.spawn || record.connect.is_some();
-    let mut stats = StatsSink::new(stats_plan(sim));
-    let mut csv = CsvSink::new(&out_dir);
-    let mut rerun =
-        stream.map(|s| RerunSink::new(s, Scenery::of(sim), scene.rates.control_hz, live));
-    let start = Instant::now();
-    let result = {
-        let mut sinks: Vec<&mut dyn Sink> = vec![&mut stats];
-        if let Some(r) = rerun.as_mut() {
-            sinks.push(r);
-        }
-        sinks.push(&mut csv);
-        sim.run(&mut Tee(sinks))
-    };
-    if let (Err(e), Some(r)) = (&result, rerun.as_mut()) {
-        r.note_error(sim.time_s(), &e.to_string());
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let mut write_errors = csv.finish();
-    let summary = summarize_stats(sim, &stats.into_stats(), &result, wall);
-    if let Err(e) = summary.write(&out_dir.join("summary.json")) {
-        write_errors.push(e.to_string());
-    }
-    // Finalise the recording after an error too, so that it is valid up to there.
-    if let Some(sink) = rerun.as_mut() {
-        if let Err(e) = sink.finish() {
-            sink_errors.push(e.to_string());
-        }
-    }
-    RunOutcome {
-        out_dir,
-        summary,
-        has_sensors: csv.has_sensors(),
-        error: result.err(),
-        rrd,
-        sink_errors,
-        write_errors,
-    }
+    let mut outputs = RunOutputs::open(sim, out_dir, record);
+    let result = sim.run(&mut outputs);
+    outputs.finish(sim, result)
 }

@@ -1,0 +1,230 @@
+//! What an outside controller sees at a tick, as one flat vector of `f64` in a fixed layout
+//! (the Python package's `Observation` and the lockstep socket's observation frame): what a
+//! real controller would have (the sensors' readings, the built-in estimates, the fed-back
+//! estimate, the references) and, in a group of its own, the ground truth for scoring.
+
+use super::Sim;
+use crate::control::loops::ControlLoop;
+use crate::sensors::position::PositionSensor;
+use crate::sensors::SensorChannel;
+use crate::telemetry::{Channel, CylinderSignal, Quantity};
+
+/// The observation's groups, in vector order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ObsGroup {
+    /// `t`: the tick's time (s).
+    Time,
+    /// `J_q_ref` per joint, `tip_x_ref`, `tip_y_ref` (the path's, or the initial pose held).
+    Reference,
+    /// `J_q_fb`, `J_qd_fb`, `J_qdd_fb` per joint: the `estimation.feedback` estimate after the
+    /// GMA filter and dead zone, what the built-in controllers receive.
+    Feedback,
+    /// `J_q_est_<name>` … per estimator and joint: each built-in estimator's raw estimate.
+    Estimates,
+    /// The sensors' readings: each chip's measured axes `<chip>_<axis>` (m/s², rad/s), each
+    /// joint's encoder `J_enc` (rad or m), the linear position sensors (`J_wire`, `J_position`,
+    /// m).
+    Sensors,
+    /// The ground truth, for scoring only: `J_q`, `J_qd`, `J_qdd` of every coordinate, each
+    /// cylinder's `J_spool`, `J_pa`, `J_pb`, `J_cyl_len`, `J_cyl_vel`, `J_cyl_force`, the tip
+    /// `tip_x`, `tip_y` and (path runs) `e_c`.
+    Truth,
+}
+
+impl ObsGroup {
+    pub const ALL: [ObsGroup; 6] = [
+        ObsGroup::Time,
+        ObsGroup::Reference,
+        ObsGroup::Feedback,
+        ObsGroup::Estimates,
+        ObsGroup::Sensors,
+        ObsGroup::Truth,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ObsGroup::Time => "time",
+            ObsGroup::Reference => "reference",
+            ObsGroup::Feedback => "feedback",
+            ObsGroup::Estimates => "estimates",
+            ObsGroup::Sensors => "sensors",
+            ObsGroup::Truth => "truth",
+        }
+    }
+}
+
+/// The observation vector's layout: each value's name and the span of each group.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObsLayout {
+    pub names: Vec<String>,
+    /// Each group with its first index and length, in [`ObsGroup::ALL`] order.
+    pub groups: Vec<(ObsGroup, usize, usize)>,
+}
+
+impl ObsLayout {
+    /// The index of the value named `name`, if the observation has it.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+}
+
+impl Sim {
+    /// The observation vector's layout (fixed for the simulation's life).
+    pub fn observation_layout(&self) -> ObsLayout {
+        let joints = self.model.coord_names();
+        let n = self.model.joints.len();
+        let mut names = Vec::new();
+        let mut groups = Vec::new();
+        for g in ObsGroup::ALL {
+            let start = names.len();
+            let channel = |c: Channel| c.name(&joints);
+            match g {
+                ObsGroup::Time => names.push("t".to_string()),
+                ObsGroup::Reference => {
+                    names.extend((0..n).map(|j| channel(Channel::Reference(j))));
+                    names.extend([channel(Channel::TipXRef), channel(Channel::TipYRef)]);
+                }
+                ObsGroup::Feedback => {
+                    for j in 0..n {
+                        names.extend(Quantity::ALL.map(|q| channel(Channel::FedBack(j, q))));
+                    }
+                }
+                ObsGroup::Estimates => {
+                    for &e in &self.estimator_kinds {
+                        for j in 0..n {
+                            names
+                                .extend(Quantity::ALL.map(|q| channel(Channel::Estimate(e, j, q))));
+                        }
+                    }
+                }
+                ObsGroup::Sensors => {
+                    if let Some(s) = &self.sensors {
+                        for (chip, c) in s.chips.iter().enumerate() {
+                            for &axis in &c.spec.axes {
+                                let ch = SensorChannel::Chip {
+                                    chip,
+                                    axis,
+                                    truth: false,
+                                };
+                                names.push(s.channel_name(&ch, &self.model));
+                            }
+                        }
+                        for joint in 0..n {
+                            let ch = SensorChannel::Encoder {
+                                joint,
+                                truth: false,
+                            };
+                            names.push(s.channel_name(&ch, &self.model));
+                        }
+                    }
+                    for p in &self.positions {
+                        names.push(match p {
+                            PositionSensor::DrawWire { joint, .. } => {
+                                format!("{}_wire", joints[*joint])
+                            }
+                            PositionSensor::Quantised { joint, .. } => {
+                                format!("{}_position", joints[*joint])
+                            }
+                        });
+                    }
+                }
+                ObsGroup::Truth => {
+                    for k in 0..joints.len() {
+                        names.extend(Quantity::ALL.map(|q| channel(Channel::Joint(k, q))));
+                    }
+                    for a in &self.actuators {
+                        names.extend(
+                            CylinderSignal::ALL
+                                .iter()
+                                .filter(|&&s| s != CylinderSignal::Command)
+                                .map(|&s| channel(Channel::Cylinder(a.joint, s))),
+                        );
+                    }
+                    names.extend([channel(Channel::TipX), channel(Channel::TipY)]);
+                    if self.path.is_some() {
+                        names.push(channel(Channel::TrackingError));
+                    }
+                }
+            }
+            groups.push((g, start, names.len() - start));
+        }
+        ObsLayout { names, groups }
+    }
+
+    /// Writes the observation of the tick (after [`Sim::sense`]) into `out`, in
+    /// [`Sim::observation_layout`]'s order.
+    pub fn observe_into(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.push(self.t_s);
+        out.extend_from_slice(&self.q_ref);
+        out.extend(self.tip_ref);
+        for f in &self.fb {
+            out.extend([f.q, f.qd, f.qdd]);
+        }
+        for est in &self.estimates {
+            for e in est {
+                out.extend([e.q, e.qd, e.qdd]);
+            }
+        }
+        if let Some(s) = &self.sensors {
+            for (i, c) in s.chips.iter().enumerate() {
+                out.extend(c.spec.axes.iter().map(|a| s.measured[i][a.index()]));
+            }
+            out.extend_from_slice(&s.encoder_angles);
+        }
+        out.extend_from_slice(&self.position_readings);
+        for k in 0..self.q.len() {
+            out.extend([self.q[k], self.qd[k], self.qdd[k]]);
+        }
+        for a in &self.actuators {
+            out.extend([
+                a.state.spool,
+                a.state.pa_pa,
+                a.state.pb_pa,
+                a.length_m,
+                a.rate_m_s,
+                a.force.total_n,
+            ]);
+        }
+        let (x, y) = self.tip_xy();
+        out.extend([x, y]);
+        if self.path.is_some() {
+            out.push(self.e_c);
+        }
+    }
+
+    /// The valve commands' names, one per actuator in [`Sim::act`]'s order (`J_u`).
+    pub fn command_names(&self) -> Vec<String> {
+        let joints = self.model.coord_names();
+        self.actuators
+            .iter()
+            .map(|a| Channel::Cylinder(a.joint, CylinderSignal::Command).name(&joints))
+            .collect()
+    }
+
+    /// The time from which the built-in joint controllers command the valves: the end of the
+    /// sensors' standstill calibration (`estimation.bias_calibration_s`); an outside
+    /// controller that keeps the valves closed until then sees the same gyro biases.
+    pub fn engage_s(&self) -> f64 {
+        self.scene.estimation.bias_calibration_s
+    }
+
+    /// Takes the controller slot's controller out, handing the valves to an outside controller
+    /// that drives [`Sim::act`]; the telemetry loses the slot's columns (the drive's and the
+    /// wire loop's; the joint controllers have none).
+    pub fn detach_controller(&mut self) -> Option<Box<dyn ControlLoop>> {
+        let c = self.control.take();
+        self.columns = self.make_columns();
+        c
+    }
+
+    /// The estimators that run, in the observation's (and the telemetry's) order.
+    pub fn estimator_kinds(&self) -> &[crate::estimation::EstimatorKind] {
+        &self.estimator_kinds
+    }
+
+    /// Whether the controller slot holds a built-in controller.
+    pub fn has_controller(&self) -> bool {
+        self.control.is_some()
+    }
+}
