@@ -1,6 +1,7 @@
 """The HIAB paper's P controller (Sect. III, eq. 20) in Python, through the package.
 
-u_j = sat(Kp_j (q_ref_j − q_fb_j)) on the fed-back estimate, valves closed while the sensors
+u_j = Kp_j (q_ref_j − q_fb_j) on the fed-back estimate, saturated at ±1 by the valve (the
+simulation clamps every command, as the built-in controller does), valves closed while the sensors
 calibrate. With the scene's gains this is the built-in `p` controller, so its telemetry.csv is
 byte for byte the built-in run's (`boomlab run scenes/hiab_path_p_encoder.toml`).
 
@@ -20,7 +21,7 @@ def p_controller(sim: boomlab.Sim):
     def control(obs: boomlab.Observation) -> np.ndarray:
         if obs.t < sim.engage_s:  # the gyro biases are measured at rest
             return np.zeros(len(kp))
-        return np.clip(kp * (obs.reference.q - obs.feedback.q), -1.0, 1.0)
+        return kp * (obs.reference.q - obs.feedback.q)  # the valves saturate it at ±1
 
     return control
 

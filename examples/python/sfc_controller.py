@@ -22,7 +22,7 @@ def sfc_controller(sim: boomlab.Sim):
         if obs.t < sim.engage_s:  # the gyro biases are measured at rest
             return np.zeros(len(g.kp))
         f = obs.feedback
-        return np.clip(g.kp * (obs.reference.q - f.q) - g.kv * f.qd - g.ka * f.qdd, -1.0, 1.0)
+        return g.kp * (obs.reference.q - f.q) - g.kv * f.qd - g.ka * f.qdd  # saturated at ±1 by the valves
 
     return control
 

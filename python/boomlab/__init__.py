@@ -21,7 +21,7 @@ import json
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, Iterator, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -45,10 +45,11 @@ __all__ = [
 __version__ = _core.__version__
 
 AXES = ("ax", "ay", "az", "gx")
+# The observation's element type (a dtype object, not a string to parse on every step).
+_F64 = np.dtype("<f8")
 
 
-@dataclass(frozen=True)
-class Joints:
+class Joints(NamedTuple):
     """A per-joint state: angle (rad, or m for a prismatic joint), rate and acceleration."""
 
     q: np.ndarray
@@ -56,8 +57,7 @@ class Joints:
     qdd: np.ndarray
 
 
-@dataclass(frozen=True)
-class Reference:
+class Reference(NamedTuple):
     """The path's references: per joint (inverse kinematics; the initial pose held without a
     path) and the tip's (x, y) in the boom plane (m)."""
 
@@ -326,14 +326,14 @@ class Sim:
 
     def observation(self) -> Observation:
         """The current tick's observation (before its command)."""
-        return Observation(np.frombuffer(self._core.observation(), dtype="<f8"), self._core.tick, self._layout)
+        return Observation(np.frombuffer(self._core.observation(), _F64), self._core.tick, self._layout)
 
     def step(self, u: Union[Sequence[float], np.ndarray]) -> Observation:
         """Holds ``u`` (one command per valve, ±1, in :attr:`command_names` order) over one
         control tick and returns the next tick's observation."""
         if isinstance(u, np.ndarray):
             u = u.tolist()
-        return Observation(np.frombuffer(self._core.step(u), dtype="<f8"), self._core.tick, self._layout)
+        return Observation(np.frombuffer(self._core.step(u), _F64), self._core.tick, self._layout)
 
     def reset(self, seed: Optional[int] = None) -> Observation:
         """Back to the initial state, with another seed if given; the outputs (if any) are

@@ -385,7 +385,7 @@ impl Sim {
 /// One of the simulation's built-in estimators, fed from outside.
 #[pyclass(unsendable, module = "boomlab._core")]
 struct Estimator {
-    stage: boomlab::sim::EstimatorStage,
+    stage: boomlab::sim::stages::EstimatorStage,
 }
 
 #[pymethods]
@@ -456,7 +456,7 @@ fn joined(q: &[f64], qd: &[f64], qdd: &[f64], what: &str) -> PyResult<Vec<JointE
 /// acceleration), fed from outside.
 #[pyclass(unsendable, module = "boomlab._core")]
 struct FeedbackFilter {
-    stage: boomlab::sim::FeedbackStage,
+    stage: boomlab::sim::stages::FeedbackStage,
 }
 
 #[pymethods]

@@ -173,7 +173,7 @@ def test_the_observation_separates_the_truth_and_names_every_value():
 def test_the_builtin_stages_as_objects_reproduce_the_simulations_own(repo):
     """Rule: an Estimator fed with the observation's sensor readings gives the simulation's own
     estimate bit for bit; the FeedbackFilter on the fed-back estimator gives obs.feedback; the
-    JointController on obs.feedback gives the SFC law's command."""
+    JointController on obs.feedback gives the SFC law's command, saturated."""
     sim = boomlab.Sim(repo / "scenes" / "hiab_path_sfc_mems.toml", overrides=short(3.0))
     est = {n: boomlab.Estimator(sim, n) for n in sim.estimator_names}
     fb = boomlab.FeedbackFilter(sim)
@@ -189,7 +189,8 @@ def test_the_builtin_stages_as_objects_reproduce_the_simulations_own(repo):
         assert filtered.qdd.tobytes() == obs.feedback.qdd.tobytes(), obs.t
         u = law(obs)
         if obs.t >= sim.engage_s:
-            assert ctl.update(obs.reference.q, obs.feedback).tobytes() == u.tobytes(), obs.t
+            # (the built-in law saturates, the example leaves that to the valves)
+            assert ctl.update(obs.reference.q, obs.feedback).tobytes() == np.clip(u, -1.0, 1.0).tobytes(), obs.t
         obs = sim.step(u)
     with pytest.raises(boomlab.BoomlabError, match="no estimator"):
         boomlab.Estimator(sim, "kalman")

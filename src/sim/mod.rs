@@ -12,16 +12,14 @@
 mod actuator;
 mod build;
 pub mod faults;
-mod observe;
+pub mod observe;
 mod rows;
-mod stages;
+pub mod stages;
 mod step;
 
 use nalgebra::Vector3;
 
 pub use actuator::{anchor_length, ActuatorSlot, BodyPoint};
-pub use observe::{ObsGroup, ObsLayout};
-pub use stages::{EstimatorStage, FeedbackStage};
 
 use crate::control::loops::{ControlLoop, DriveOutcome, LoopInput};
 use crate::control::path::PathRef;

@@ -158,14 +158,7 @@ impl Sim {
         out.push(self.t_s);
         out.extend_from_slice(&self.q_ref);
         out.extend(self.tip_ref);
-        for f in &self.fb {
-            out.extend([f.q, f.qd, f.qdd]);
-        }
-        for est in &self.estimates {
-            for e in est {
-                out.extend([e.q, e.qd, e.qdd]);
-            }
-        }
+        self.push_estimates(out);
         if let Some(s) = &self.sensors {
             for (i, c) in s.chips.iter().enumerate() {
                 out.extend(c.spec.axes.iter().map(|a| s.measured[i][a.index()]));

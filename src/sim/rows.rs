@@ -70,6 +70,19 @@ impl Sim {
         Columns::new(c, &joints)
     }
 
+    /// The fed-back estimate, then each estimator's, per joint [q, qd, qdd] (the row's and the
+    /// observation's order).
+    pub(super) fn push_estimates(&self, out: &mut Vec<f64>) {
+        for f in &self.fb {
+            out.extend([f.q, f.qd, f.qdd]);
+        }
+        for est in &self.estimates {
+            for e in est {
+                out.extend([e.q, e.qd, e.qdd]);
+            }
+        }
+    }
+
     pub(super) fn fill_row(&mut self) {
         let mut row = std::mem::take(&mut self.row);
         row.clear();
@@ -97,14 +110,7 @@ impl Sim {
             row.extend_from_slice(&self.q_ref);
             row.extend([self.tip_ref[0], self.tip_ref[1], self.e_c]);
         }
-        for f in &self.fb {
-            row.extend([f.q, f.qd, f.qdd]);
-        }
-        for est in &self.estimates {
-            for e in est {
-                row.extend([e.q, e.qd, e.qdd]);
-            }
-        }
+        self.push_estimates(&mut row);
         if let Some(control) = &self.control {
             control.fill_row(&mut row);
         }

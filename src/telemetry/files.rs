@@ -142,24 +142,3 @@ impl Sink for StatsSink {
         Ok(())
     }
 }
-
-/// Several sinks fed the same run, in order; the first error stops the feeding.
-pub struct Tee<'a>(pub Vec<&'a mut dyn Sink>);
-
-impl Sink for Tee<'_> {
-    fn begin(&mut self, columns: &Columns) -> Result<()> {
-        self.0.iter_mut().try_for_each(|s| s.begin(columns))
-    }
-    fn row(&mut self, values: &[f64]) -> Result<()> {
-        self.0.iter_mut().try_for_each(|s| s.row(values))
-    }
-    fn begin_sensors(&mut self, columns: &[String]) -> Result<()> {
-        self.0.iter_mut().try_for_each(|s| s.begin_sensors(columns))
-    }
-    fn sensor_row(&mut self, values: &[f64]) -> Result<()> {
-        self.0.iter_mut().try_for_each(|s| s.sensor_row(values))
-    }
-    fn wants_rows(&self) -> bool {
-        self.0.iter().any(|s| s.wants_rows())
-    }
-}

@@ -9,7 +9,7 @@ mod summary;
 mod writer;
 
 pub use channel::{Channel, Columns, CylinderSignal, Quantity};
-pub use files::{CsvSink, StatsSink, Tee};
+pub use files::{CsvSink, StatsSink};
 pub use sink::{NullSink, Recording, Sink};
 pub use stats::{e_c_of, RunStats, StatsPlan};
 pub use summary::{

@@ -70,12 +70,7 @@ pub fn summarize_stats(sim: &Sim, stats: &RunStats, result: &Result<()>, wall_s:
         } else {
             f64::INFINITY
         },
-        status: match result {
-            Ok(()) => "ok",
-            Err(Error::Interrupted { .. }) => "interrupted",
-            Err(_) => "error",
-        }
-        .into(),
+        status: status_of(result).into(),
         error: result.as_ref().err().map(|e| e.to_string()),
         control_ticks: stats.rows(),
         physics_steps: sim.physics_steps(),
@@ -103,6 +98,16 @@ pub fn summarize_stats(sim: &Sim, stats: &RunStats, result: &Result<()>, wall_s:
             })
             .collect(),
         controller: None,
+    }
+}
+
+/// How a run ended, as `summary.json`'s `status` says it: `ok`, `interrupted` (a signal) or
+/// `error`.
+pub fn status_of(result: &Result<()>) -> &'static str {
+    match result {
+        Ok(()) => "ok",
+        Err(Error::Interrupted { .. }) => "interrupted",
+        Err(_) => "error",
     }
 }
 

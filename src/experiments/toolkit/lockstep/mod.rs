@@ -250,12 +250,7 @@ impl Connection {
     /// Sends the end frame (best effort: the controller may have gone).
     pub fn end(&mut self, ticks: u64, result: &Result<()>) {
         let end = protocol::End {
-            status: match result {
-                Ok(()) => "ok",
-                Err(Error::Interrupted { .. }) => "interrupted",
-                Err(_) => "error",
-            }
-            .into(),
+            status: super::outputs::status_of(result).into(),
             error: result.as_ref().err().map(|e| e.to_string()),
         };
         let mut v = serde_json::to_value(&end).expect("the end serialises");
