@@ -27,7 +27,7 @@ fn listen(args: &[&str]) -> (Child, String, BufReader<std::process::ChildStderr>
         .arg("run")
         .args(args)
         .current_dir(repo())
-        .stdout(Stdio::piped())
+        .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .expect("boomlab runs");
@@ -221,7 +221,7 @@ fn stalled(on_timeout: &str, name: &str) -> (PathBuf, serde_json::Value, i32, St
         "--set",
         "path.segment_s=0.5",
         "--set",
-        "external.timeout_s=0.1",
+        "external.timeout_s=0.5",
         "--set",
         &t,
         "--controller",
@@ -232,8 +232,6 @@ fn stalled(on_timeout: &str, name: &str) -> (PathBuf, serde_json::Value, i32, St
         &address,
         "--stall-at",
         "500",
-        "--stall-s",
-        "0.45",
         "--command",
         "0.05",
     ]);
@@ -244,22 +242,21 @@ fn stalled(on_timeout: &str, name: &str) -> (PathBuf, serde_json::Value, i32, St
 
 #[test]
 fn a_stalled_controller_gets_the_timeout_action_and_its_late_commands_are_dropped() {
-    // close: every timed-out tick holds the valves closed, and each late command is dropped.
+    // The client stalls until ticks 500 … 503 have timed out, then sends their commands late.
+    // close: the four timed-out ticks hold the valves closed; the four late commands are
+    // recognised by their tick counts and dropped.
     let (dir, s, code, rest) = stalled("close", "close");
     assert_eq!(code, 0, "{rest}");
     let c = &s["controller"];
-    let timeouts = c["timeouts"].as_u64().unwrap();
-    // A 0.45 s stall at a 0.1 s timeout: four ticks time out (more only if the machine
-    // stalls the client too).
-    assert!((4..=10).contains(&timeouts), "{c}");
-    assert_eq!(c["late_frames"].as_u64().unwrap(), timeouts, "{c}");
-    assert_eq!(c["commands"].as_u64().unwrap() + timeouts, 1500, "{c}");
-    assert_eq!(rows_with(&dir, "lift_u", 0.0) as u64, timeouts);
-    assert_eq!(rows_with(&dir, "lift_u", 0.05), 1500 - timeouts as usize);
+    assert_eq!(c["timeouts"], 4, "{c}");
+    assert_eq!(c["late_frames"], 4, "{c}");
+    assert_eq!(c["commands"], 1496, "{c}");
+    assert_eq!(rows_with(&dir, "lift_u", 0.0), 4);
+    assert_eq!(rows_with(&dir, "lift_u", 0.05), 1496);
     // hold: the timed-out ticks keep the last command.
     let (dir, s, code, rest) = stalled("hold", "hold");
     assert_eq!(code, 0, "{rest}");
-    assert!(s["controller"]["timeouts"].as_u64().unwrap() >= 4);
+    assert_eq!(s["controller"]["timeouts"], 4);
     assert_eq!(rows_with(&dir, "lift_u", 0.05), 1500);
     // stop: the run ends at the stalled tick with an error naming it; the outputs end there.
     let (dir, s, code, rest) = stalled("stop", "stop");
@@ -269,7 +266,7 @@ fn a_stalled_controller_gets_the_timeout_action_and_its_late_commands_are_droppe
         .find(|l| l.starts_with("error:"))
         .unwrap_or_default();
     assert!(
-        line.contains("tick 500 (t = 1.0000 s): no command within 0.1 s"),
+        line.contains("tick 500 (t = 1.0000 s): no command within 0.5 s"),
         "{rest}"
     );
     assert_eq!(s["status"], "error");
@@ -356,6 +353,15 @@ fn bad_addresses_and_an_absent_controller_are_clear_errors() {
         "tcp://127.0.0.1:0",
     ]);
     common::assert_bad_input(&o, &["external.timeout_s"]);
+    let o = boomlab(&[
+        "run",
+        "--no-record",
+        "--set",
+        "external.connect_timeout_s=1e300",
+        "--controller",
+        "tcp://127.0.0.1:0",
+    ]);
+    common::assert_bad_input(&o, &["external.connect_timeout_s", "at most 86400 s"]);
     let dir = temp("absent");
     let (child, _address, err) = listen(&[
         "--no-record",

@@ -20,7 +20,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-enum { HELLO = 1, OBSERVATION = 2, COMMAND = 3, END = 4, HEADER = 20, MAX_VALUES = 4096 };
+enum { HELLO = 1, OBSERVATION = 2, COMMAND = 3, END = 4, HEADER = 20, MAX_JOINTS = 8 };
+#define MAX_PAYLOAD (1u << 20) /* the protocol's limit */
 
 static int read_exact(int fd, void *buf, size_t n) {
     size_t got = 0;
@@ -40,6 +41,7 @@ static int read_frame(int fd, uint16_t *kind, uint64_t *tick, char **payload, ui
     memcpy(kind, h + 6, 2);
     memcpy(tick, h + 8, 8);
     memcpy(len, h + 16, 4);
+    if (*len > MAX_PAYLOAD) return -1;
     *payload = malloc(*len + 1);
     if (!*payload || read_exact(fd, *payload, *len) != 0) return -1;
     (*payload)[*len] = 0;
@@ -53,7 +55,8 @@ static int index_of(const char *hello, const char *name) {
     p += strlen("\"observation\":[");
     size_t n = strlen(name);
     for (int i = 0; *p && *p != ']'; i++) {
-        const char *q = strchr(p + 1, '"'); /* p points at the name's opening quote */
+        if (*p != '"') return -1; /* p points at the name's opening quote */
+        const char *q = strchr(p + 1, '"');
         if (!q) return -1;
         if ((size_t)(q - p - 1) == n && strncmp(p + 1, name, n) == 0) return i;
         p = q + 1;
@@ -62,14 +65,16 @@ static int index_of(const char *hello, const char *name) {
     return -1;
 }
 
-/* The joint names of the hello's "commands" (each "<joint>_u"), at most 8. */
-static int joints_of(const char *hello, char joints[8][64]) {
+/* The joint names of the hello's "commands" (each "<joint>_u"); -1 for more than MAX_JOINTS. */
+static int joints_of(const char *hello, char joints[MAX_JOINTS][64]) {
     const char *p = strstr(hello, "\"commands\":[");
     if (!p) return 0;
     p += strlen("\"commands\":[");
     int n = 0;
-    while (*p == '"' && n < 8) {
+    while (*p == '"') {
+        if (n == MAX_JOINTS) return -1;
         const char *q = strchr(p + 1, '"');
+        if (!q) return n;
         size_t len = (size_t)(q - p - 1);
         if (len < 2 || len - 2 >= 64) return n;
         memcpy(joints[n], p + 1, len - 2); /* drop the "_u" */
@@ -106,9 +111,13 @@ int main(int argc, char **argv) {
         fprintf(stderr, "no hello\n");
         return 1;
     }
-    char joints[8][64];
+    char joints[MAX_JOINTS][64];
     int n = joints_of(hello, joints);
-    int ref[8], fb[8];
+    if (n <= 0) {
+        fprintf(stderr, "the hello names no valves, or more than %d\n", MAX_JOINTS);
+        return 1;
+    }
+    int ref[MAX_JOINTS], fb[MAX_JOINTS], top = 0;
     for (int j = 0; j < n; j++) {
         char name[80];
         snprintf(name, sizeof name, "%s_q_ref", joints[j]);
@@ -119,12 +128,14 @@ int main(int argc, char **argv) {
             fprintf(stderr, "joint %s: no reference or feedback in the observation\n", joints[j]);
             return 1;
         }
+        top = ref[j] > top ? ref[j] : top;
+        top = fb[j] > top ? fb[j] : top;
     }
     const char *e = strstr(hello, "\"engage_s\":");
     double engage = e ? atof(e + strlen("\"engage_s\":")) : 0.0;
     free(hello);
 
-    unsigned char out[HEADER + 8 * 8];
+    unsigned char out[HEADER + 8 * MAX_JOINTS];
     for (;;) {
         char *payload;
         if (read_frame(fd, &kind, &tick, &payload, &len) != 0) {
@@ -137,8 +148,13 @@ int main(int argc, char **argv) {
             free(payload);
             return ok ? 0 : 1;
         }
+        if (kind != OBSERVATION || len / 8 <= (uint32_t)top) {
+            fprintf(stderr, "tick %llu: expected an observation of more than %d values\n",
+                    (unsigned long long)tick, top);
+            return 1;
+        }
         double *obs = (double *)payload;
-        double u[8];
+        double u[MAX_JOINTS];
         for (int j = 0; j < n; j++) {
             double v = kp * (obs[ref[j]] - obs[fb[j]]);
             u[j] = obs[0] < engage ? 0.0 : v > 1.0 ? 1.0 : v < -1.0 ? -1.0 : v;
@@ -152,9 +168,13 @@ int main(int argc, char **argv) {
         memcpy(out + 8, &tick, 8);
         memcpy(out + 16, &plen, 4);
         memcpy(out + HEADER, u, plen);
-        if (write(fd, out, HEADER + plen) != (ssize_t)(HEADER + plen)) {
-            perror("write");
-            return 1;
+        for (size_t sent = 0; sent < HEADER + plen;) {
+            ssize_t w = write(fd, out + sent, HEADER + plen - sent);
+            if (w <= 0) {
+                perror("write");
+                return 1;
+            }
+            sent += (size_t)w;
         }
     }
 }

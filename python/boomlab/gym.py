@@ -128,6 +128,8 @@ class PathTracking(_Base):  # type: ignore[misc]
         try:
             obs = self.sim.step(u)
         except BoomlabError as e:
+            if self.sim.error is None:  # refused without a step (a wrong action): not a blow-up
+                raise
             info = self._info(self._obs)
             info["error"] = str(e)
             return self._vector(self._obs), self.blowup_reward, True, False, info

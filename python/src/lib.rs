@@ -59,7 +59,19 @@ struct Sim {
     ticks: usize,
     /// The error that ended the episode, if one did.
     error: Option<String>,
+    /// Whether `close` ended the episode.
+    closed: bool,
     finished: Option<Finished>,
+}
+
+impl Drop for Sim {
+    /// A simulation dropped mid-episode finishes its outputs (status "ok" up to there), so
+    /// that a script that stops early still leaves a summary and a valid recording.
+    fn drop(&mut self) {
+        if self.outputs.is_some() {
+            self.end(Ok(()));
+        }
+    }
 }
 
 impl Sim {
@@ -68,6 +80,7 @@ impl Sim {
         self.tick = 0;
         self.ticks = self.sim.total_ticks();
         self.error = None;
+        self.closed = false;
         self.finished = None;
         if !self.builtin {
             self.sim.detach_controller();
@@ -110,7 +123,7 @@ impl Sim {
     }
 
     fn is_done(&self) -> bool {
-        self.error.is_some() || self.tick >= self.ticks
+        self.error.is_some() || self.closed || self.tick >= self.ticks
     }
 }
 
@@ -173,6 +186,7 @@ impl Sim {
             tick: 0,
             ticks: 0,
             error: None,
+            closed: false,
             finished: None,
         };
         s.start()?;
@@ -200,6 +214,12 @@ impl Sim {
         if let Some(e) = &self.error {
             return Err(refuse(format!(
                 "the episode ended with an error ({e}); reset it"
+            )));
+        }
+        if self.closed {
+            return Err(refuse(format!(
+                "the episode was closed at t = {:.4} s; reset it",
+                self.sim.time_s()
             )));
         }
         if self.tick >= self.ticks {
@@ -256,6 +276,7 @@ impl Sim {
         if self.outputs.is_some() {
             self.end(Ok(()));
         }
+        self.closed = true;
     }
 
     /// The finished episode's `summary.json` (None before its end or without `out`).

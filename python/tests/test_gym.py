@@ -72,3 +72,15 @@ def test_the_package_and_the_environment_import_without_gymnasium():
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr
+
+
+def test_a_refused_action_raises_instead_of_ending_the_episode():
+    """Rule: an action of the wrong size is refused without a step, not reported as a blow-up."""
+    import boomlab
+
+    env = PathTracking(overrides=short(2.0))
+    env.reset(seed=1)
+    with pytest.raises(boomlab.BoomlabError, match="valve inputs"):
+        env.step(np.zeros(3))
+    _, _, terminated, _, _ = env.step(np.zeros(2))
+    assert not terminated

@@ -205,3 +205,24 @@ def test_a_recording_is_written_as_boomlab_run_writes_it(tmp_path):
     sim.run(sfc_controller(sim))
     assert (tmp_path / "recording.rrd").stat().st_size > 10_000
     assert sim.output_errors == []
+
+
+def test_close_ends_the_episode_and_a_dropped_sim_finishes_its_outputs(tmp_path):
+    """Rule: close() ends the episode (a step then raises, done is true); a Sim dropped
+    mid-episode still finishes its outputs (summary.json with the ticks run)."""
+    sim = boomlab.Sim(overrides=short(1.0), out=tmp_path / "a")
+    for _ in range(5):
+        sim.step([0.0, 0.0])
+    sim.close()
+    assert sim.done
+    with pytest.raises(boomlab.BoomlabError, match="closed"):
+        sim.step([0.0, 0.0])
+    assert json.loads((tmp_path / "a" / "summary.json").read_text())["control_ticks"] == 5
+    sim = boomlab.Sim(overrides=short(1.0), out=tmp_path / "b")
+    for _ in range(7):
+        sim.step([0.0, 0.0])
+    del sim
+    import gc
+
+    gc.collect()
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["control_ticks"] == 7

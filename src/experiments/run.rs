@@ -71,15 +71,18 @@ pub fn run_scene(source: &SceneSource, opts: &RunOptions) -> Result<RunOutcome> 
     let mut conn = None;
     let result = sim
         .begin(&mut outputs)
-        .and_then(|()| server.accept(timing.connect_timeout_s))
+        .and_then(|()| server.accept(timing.connect_timeout_s, timing.timeout_s))
         .and_then(|c| {
             outputs.restart_clock();
             lockstep::run(&mut sim, conn.insert(c), &timing, &mut outputs)
         });
     let ticks = outputs.rows();
+    let account = conn.as_ref().map(|c| c.summary());
+    // The outputs first, so that a controller slow to take the end frame delays nothing.
+    let outcome = outputs.finish_with(&sim, result, |s| s.controller = account);
     if let Some(c) = conn.as_mut() {
-        c.end(ticks, &result);
+        let s = &outcome.summary;
+        c.end(ticks, &s.status, s.error.clone());
     }
-    let summary = conn.map(|c| c.summary());
-    Ok(outputs.finish_with(&sim, result, |s| s.controller = summary))
+    Ok(outcome)
 }

@@ -116,6 +116,11 @@ pub struct External {
     pub connect_timeout_s: f64,
 }
 
+impl External {
+    /// The longest wait either timeout may set (s).
+    pub const MAX_WAIT_S: f64 = 86_400.0;
+}
+
 impl Default for External {
     fn default() -> Self {
         External {

@@ -15,11 +15,22 @@ impl Scene {
         self.validate_ripple(model)?;
         self.validate_loops(model)?;
         self.validate_faults(model)?;
-        Invalid::positive_finite(self.external.timeout_s, "external.timeout_s")?;
-        Invalid::positive_finite(
-            self.external.connect_timeout_s,
-            "external.connect_timeout_s",
-        )
+        for (v, f) in [
+            (self.external.timeout_s, "external.timeout_s"),
+            (
+                self.external.connect_timeout_s,
+                "external.connect_timeout_s",
+            ),
+        ] {
+            Invalid::positive_finite(v, f)?;
+            if v > super::External::MAX_WAIT_S {
+                return Err(Invalid::at(
+                    f,
+                    format!("at most {} s (a day), got {v}", super::External::MAX_WAIT_S),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Checks the faults and the health monitor's settings.

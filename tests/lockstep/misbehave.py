@@ -2,7 +2,7 @@
 frames with the valves closed (so that a closing timeout action changes nothing but the
 counts), and at one tick it stalls, sends garbage or hangs up.
 
-    python tests/lockstep/misbehave.py ADDR (--stall-at K --stall-s S | --garbage-at K | --close-at K | --ahead-at K)
+    python tests/lockstep/misbehave.py ADDR (--stall-at K [--stall-ticks N] | --garbage-at K | --close-at K | --ahead-at K)
 """
 
 import argparse
@@ -16,7 +16,7 @@ import socket_client as sc  # noqa: E402
 p = argparse.ArgumentParser()
 p.add_argument("address")
 p.add_argument("--stall-at", type=int)
-p.add_argument("--stall-s", type=float, default=0.5)
+p.add_argument("--stall-ticks", type=int, default=4)
 p.add_argument("--garbage-at", type=int)
 p.add_argument("--close-at", type=int)
 p.add_argument("--ahead-at", type=int)
@@ -40,5 +40,17 @@ while True:
         sock.close()
         sys.exit(0)
     if tick == a.stall_at:
-        time.sleep(a.stall_s)
+        # Stall until the run has timed out on this tick and the next stall_ticks − 1 (each
+        # timeout sends the next observation), then answer them all, late, and go on: exactly
+        # stall_ticks timeouts, whatever the machine's load.
+        late = [tick]
+        while len(late) <= a.stall_ticks:
+            kind, t, _ = link.read()
+            if kind == sc.END:
+                print("end during the stall")
+                sys.exit(0)
+            late.append(t)
+        for t in late:
+            link.command(t, [a.command] * n)
+        continue
     link.command(tick + 1 if tick == a.ahead_at else tick, [a.command] * n)

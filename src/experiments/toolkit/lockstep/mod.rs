@@ -79,6 +79,13 @@ impl Stream {
             Stream::Unix(s) => s.set_read_timeout(d),
         }
     }
+
+    fn set_write_timeout(&self, d: Option<Duration>) -> std::io::Result<()> {
+        match self {
+            Stream::Tcp(s) => s.set_write_timeout(d),
+            Stream::Unix(s) => s.set_write_timeout(d),
+        }
+    }
 }
 
 impl Read for Stream {
@@ -143,8 +150,10 @@ impl Server {
         }
     }
 
-    /// Waits up to `timeout_s` for the controller (a SIGINT or SIGTERM ends the wait).
-    pub fn accept(self, timeout_s: f64) -> Result<Connection> {
+    /// Waits up to `timeout_s` for the controller (a SIGINT or SIGTERM ends the wait); a
+    /// frame that cannot be sent within `write_timeout_s` (a controller that stopped reading)
+    /// is an error, not a hang.
+    pub fn accept(self, timeout_s: f64, write_timeout_s: f64) -> Result<Connection> {
         let err = |msg: String| Error::Controller {
             address: self.address.clone(),
             tick: None,
@@ -185,6 +194,9 @@ impl Server {
             Stream::Unix(s) => s.set_nonblocking(false),
         }
         .map_err(|e| err(e.to_string()))?;
+        stream
+            .set_write_timeout(Some(Duration::from_secs_f64(write_timeout_s)))
+            .map_err(|e| err(e.to_string()))?;
         Ok(Connection {
             stream,
             address: self.address.clone(),
@@ -225,7 +237,14 @@ impl Connection {
     fn send_out(&mut self, at: Option<(u64, f64)>) -> Result<()> {
         let r = self.stream.write_all(&self.out);
         self.out.clear();
-        r.map_err(|e| self.error(at, format!("cannot send: {e} (the controller went away?)")))
+        r.map_err(|e| {
+            let why = if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) {
+                "the controller stopped reading".to_string()
+            } else {
+                format!("{e} (the controller went away?)")
+            };
+            self.error(at, format!("cannot send: {why}"))
+        })
     }
 
     fn send_text(&mut self, kind: Kind, tick: u64, json: &str) -> Result<()> {
@@ -247,11 +266,12 @@ impl Connection {
         self.send_text(Kind::Hello, 0, &text)
     }
 
-    /// Sends the end frame (best effort: the controller may have gone).
-    pub fn end(&mut self, ticks: u64, result: &Result<()>) {
+    /// Sends the end frame (best effort: the controller may have gone), with the run's
+    /// `summary.json` status and error.
+    pub fn end(&mut self, ticks: u64, status: &str, error: Option<String>) {
         let end = protocol::End {
-            status: super::outputs::status_of(result).into(),
-            error: result.as_ref().err().map(|e| e.to_string()),
+            status: status.into(),
+            error,
         };
         let mut v = serde_json::to_value(&end).expect("the end serialises");
         v["type"] = "end".into();

@@ -14,7 +14,9 @@
 //!
 //! JSON (`--controller-format json`, for debugging): one object per line, `{"type": "hello",
 //! …}`, `{"type": "obs", "tick": k, "values": […]}`, `{"type": "cmd", "tick": k, "u": […]}`,
-//! `{"type": "end", …}`; the same fields, floats written to round-trip exactly.
+//! `{"type": "end", …}`; the same fields, finite floats written to round-trip exactly (JSON has
+//! no NaN or infinity: those are written `null`, and a `null` command is read as NaN, which the
+//! run refuses as a non-finite command).
 
 use serde::{Deserialize, Serialize};
 
