@@ -232,8 +232,8 @@ impl Sim {
         // A wrong count is refused before anything moves: the episode goes on.
         self.sim.check_inputs(&u).map_err(raise)?;
         let result = match self.outputs.as_mut() {
-            Some(o) => self.sim.act(&u, o),
-            None => self.sim.act(&u, &mut NullSink),
+            Some(o) => self.sim.tick(&u, o),
+            None => self.sim.tick(&u, &mut NullSink),
         };
         match result {
             Ok(()) => {

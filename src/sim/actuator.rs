@@ -42,6 +42,19 @@ pub struct ActuatorSlot {
 }
 
 impl ActuatorSlot {
+    /// The cylinder's signals after its command, in `CylinderSignal::ALL`'s order: spool,
+    /// chamber pressures A and B (Pa), pin-to-pin length (m), its rate (m/s), force (N).
+    pub fn measured_signals(&self) -> [f64; 6] {
+        [
+            self.state.spool,
+            self.state.pa_pa,
+            self.state.pb_pa,
+            self.length_m,
+            self.rate_m_s,
+            self.force.total_n,
+        ]
+    }
+
     /// The open-loop command of an actuator's scene signals at time t (their sum, within ±1).
     pub fn scene_command(&self, t: f64) -> f64 {
         // From +0: `sum` starts at −0, so a joint without inputs would be commanded −0

@@ -396,16 +396,10 @@ impl Sim {
         self.physics.mechanical_energy(&self.model) + self.model.spring_energy(&self.q)
     }
 
-    /// One control tick: [`Sim::sense`], then [`Sim::act`] on `u` (which senses the tick
-    /// itself where it was not sensed yet).
-    pub fn tick(&mut self, u: &[f64], sink: &mut dyn Sink) -> Result<()> {
-        self.act(u, sink)
-    }
-
     /// The tick's first half, what a controller sees before it acts: the hydraulic faults
     /// of the tick, the sensors read into every estimator, the fed-back estimate, the
     /// references and the position sensors' readings. Once per tick: a second call before
-    /// [`Sim::act`] does nothing, so [`Sim::observe_into`] may be read in between as often as
+    /// [`Sim::tick`] does nothing, so [`Sim::observe_into`] may be read in between as often as
     /// wanted.
     pub fn sense(&mut self) {
         if self.sensed {
@@ -422,10 +416,10 @@ impl Sim {
         self.sensed = true;
     }
 
-    /// The tick's second half (after [`Sim::sense`], which it calls if the tick was not
-    /// sensed yet): hold `u` (one per actuator) where the controller slot does not command
-    /// the joint, emit the row at the tick's start, step.
-    pub fn act(&mut self, u: &[f64], sink: &mut dyn Sink) -> Result<()> {
+    /// One control tick: [`Sim::sense`] (unless the tick was sensed already, for an outside
+    /// controller that read the observation), then hold `u` (one per actuator) where the
+    /// controller slot does not command the joint, emit the row at the tick's start, step.
+    pub fn tick(&mut self, u: &[f64], sink: &mut dyn Sink) -> Result<()> {
         self.check_inputs(u)?;
         self.sense();
         let mut cmd = std::mem::take(&mut self.cmd);

@@ -4,7 +4,6 @@
 //! estimate, the references) and, in a group of its own, the ground truth for scoring.
 
 use super::Sim;
-use crate::control::loops::ControlLoop;
 use crate::sensors::position::PositionSensor;
 use crate::sensors::SensorChannel;
 use crate::telemetry::{Channel, CylinderSignal, Quantity};
@@ -59,13 +58,6 @@ pub struct ObsLayout {
     pub names: Vec<String>,
     /// Each group with its first index and length, in [`ObsGroup::ALL`] order.
     pub groups: Vec<(ObsGroup, usize, usize)>,
-}
-
-impl ObsLayout {
-    /// The index of the value named `name`, if the observation has it.
-    pub fn index(&self, name: &str) -> Option<usize> {
-        self.names.iter().position(|n| n == name)
-    }
 }
 
 impl Sim {
@@ -170,14 +162,7 @@ impl Sim {
             out.extend([self.q[k], self.qd[k], self.qdd[k]]);
         }
         for a in &self.actuators {
-            out.extend([
-                a.state.spool,
-                a.state.pa_pa,
-                a.state.pb_pa,
-                a.length_m,
-                a.rate_m_s,
-                a.force.total_n,
-            ]);
+            out.extend(a.measured_signals());
         }
         let (x, y) = self.tip_xy();
         out.extend([x, y]);
@@ -186,7 +171,7 @@ impl Sim {
         }
     }
 
-    /// The valve commands' names, one per actuator in [`Sim::act`]'s order (`J_u`).
+    /// The valve commands' names, one per actuator in [`Sim::tick`]'s order (`J_u`).
     pub fn command_names(&self) -> Vec<String> {
         let joints = self.model.coord_names();
         self.actuators
@@ -202,22 +187,16 @@ impl Sim {
         self.scene.estimation.bias_calibration_s
     }
 
-    /// Takes the controller slot's controller out, handing the valves to an outside controller
-    /// that drives [`Sim::act`]; the telemetry loses the slot's columns (the drive's and the
-    /// wire loop's; the joint controllers have none).
-    pub fn detach_controller(&mut self) -> Option<Box<dyn ControlLoop>> {
-        let c = self.control.take();
+    /// Empties the controller slot, handing the valves to an outside controller that drives
+    /// [`Sim::tick`]; the telemetry loses the slot's columns (the drive's and the wire loop's;
+    /// the joint controllers have none).
+    pub fn detach_controller(&mut self) {
+        self.control = None;
         self.columns = self.make_columns();
-        c
     }
 
     /// The estimators that run, in the observation's (and the telemetry's) order.
     pub fn estimator_kinds(&self) -> &[crate::estimation::EstimatorKind] {
         &self.estimator_kinds
-    }
-
-    /// Whether the controller slot holds a built-in controller.
-    pub fn has_controller(&self) -> bool {
-        self.control.is_some()
     }
 }

@@ -90,15 +90,8 @@ impl Sim {
         for j in 0..self.model.joints.len() {
             row.extend([self.q[j], self.qd[j], self.qdd[j]]);
             if let Some(a) = self.actuators.iter().find(|a| a.joint == j) {
-                row.extend([
-                    a.u,
-                    a.state.spool,
-                    a.state.pa_pa,
-                    a.state.pb_pa,
-                    a.length_m,
-                    a.rate_m_s,
-                    a.force.total_n,
-                ]);
+                row.push(a.u);
+                row.extend(a.measured_signals());
             }
         }
         for k in self.model.joints.len()..self.q.len() {

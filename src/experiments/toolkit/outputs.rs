@@ -190,7 +190,7 @@ pub struct RunOutcome {
 
 /// A run's outputs as one sink: the statistics for `summary.json`, the Rerun recording (if
 /// asked for) and the CSV files, fed in that order, each row as it comes. A loop of
-/// [`Sim::tick`]s (or [`Sim::sense`] and [`Sim::act`] with an outside controller between)
+/// [`Sim::tick`]s (each after a [`Sim::sense`] where an outside controller reads between)
 /// writes into it after [`Sim::begin`]; [`RunOutputs::finish`] writes the rest however the
 /// run ended.
 pub struct RunOutputs {

@@ -401,9 +401,12 @@ impl Connection {
 pub fn hello(sim: &Sim, ext: &External) -> Hello {
     let layout = sim.observation_layout();
     let scene = sim.scene();
-    let control = scene.control.as_ref().map(|c| {
-        let gains = c.gains_for(sim.model(), scene.estimation.feedback);
-        let per_joint: serde_json::Map<String, serde_json::Value> = sim
+    let control = scene
+        .control
+        .as_ref()
+        .zip(sim.scene_gains())
+        .map(|(c, gains)| {
+            let per_joint: serde_json::Map<String, serde_json::Value> = sim
             .model()
             .joints
             .iter()
@@ -415,8 +418,8 @@ pub fn hello(sim: &Sim, ext: &External) -> Hello {
                 )
             })
             .collect();
-        serde_json::json!({"kind": c.kind, "gains": per_joint})
-    });
+            serde_json::json!({"kind": c.kind, "gains": per_joint})
+        });
     Hello {
         protocol: protocol::VERSION,
         scene: scene.name.clone(),
@@ -483,7 +486,7 @@ pub fn run(
                 }
             }
         }
-        sim.act(&u, sink)?;
+        sim.tick(&u, sink)?;
     }
     Ok(())
 }
