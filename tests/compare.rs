@@ -10,7 +10,7 @@ use boomlab::control::joint::ControllerKind;
 use boomlab::control::joint_model::JointFigures;
 use boomlab::control::presets::GainPreset;
 use boomlab::estimation::EstimatorKind;
-use boomlab::experiments::compare::compare;
+use boomlab::experiments::compare::{compare, CompareFiles, COMPARE_APP, COMPARE_RRD};
 use boomlab::experiments::toolkit::path::{gain_map, path_run, PathConfig};
 use boomlab::scene::{self, SceneSource};
 use boomlab::telemetry::Channel;
@@ -31,19 +31,64 @@ fn table_i() -> Vec<JointFigures> {
     ]
 }
 
+/// Rule (`compare --out`): the recording holds the four runs as four recordings of one
+/// application, each with every control tick of e_c, and the four overlaid.
+fn four_runs_are_four_recordings_of_one_application(path: &std::path::Path) {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    use std::collections::BTreeMap;
+    let f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut names: BTreeMap<String, usize> = BTreeMap::new();
+    let mut e_c_rows: BTreeMap<String, usize> = BTreeMap::new();
+    let mut overlay: BTreeMap<(String, String), usize> = BTreeMap::new();
+    for m in DecoderApp::decode_eager(std::io::BufReader::new(f)).expect("an rrd file") {
+        match m.expect("every message decodes") {
+            LogMsg::SetStoreInfo(info)
+                if info.info.store_id.kind() == rerun::StoreKind::Recording =>
+            {
+                let id = info.info.store_id.clone();
+                assert_eq!(id.application_id().as_str(), COMPARE_APP);
+                *names.entry(id.recording_id().to_string()).or_insert(0) += 1;
+            }
+            LogMsg::ArrowMsg(store, arrow) if store.kind() == rerun::StoreKind::Recording => {
+                let chunk = Chunk::from_arrow_msg(&arrow).expect("chunk decodes");
+                let e = chunk.entity_path().to_string();
+                if e == "/plots/e_c" && !chunk.is_static() {
+                    *e_c_rows
+                        .entry(store.recording_id().to_string())
+                        .or_default() += chunk.num_rows();
+                }
+                if e.starts_with("/compare/e_c/") && !chunk.is_static() {
+                    *overlay
+                        .entry((store.recording_id().to_string(), e))
+                        .or_default() += chunk.num_rows();
+                }
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(names.len(), 4, "recordings: {names:?}");
+    assert_eq!(e_c_rows.len(), 4, "e_c rows per recording: {e_c_rows:?}");
+    // The default path: 16 s at 500 Hz in each.
+    assert!(e_c_rows.values().all(|&n| n == 8000), "{e_c_rows:?}");
+    // Each recording holds the four runs' e_c overlaid (Fig. 8), every tick of each.
+    assert_eq!(overlay.len(), 16, "{overlay:?}");
+    assert!(overlay.values().all(|&n| n == 8000), "{overlay:?}");
+}
+
 #[test]
 fn tuned_gains_track_the_path_stably_and_alike_from_both_sources() {
     let src = SceneSource::from_file(&common::scene_path("hiab_path_p_encoder.toml")).unwrap();
-    let rows = compare(
-        &src,
-        GainPreset::Tuned,
-        &table_i(),
-        Default::default(),
-        &[],
-        None,
-    )
-    .unwrap();
+    let out = std::env::temp_dir().join(format!("boomlab_compare_out_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let files = CompareFiles {
+        runs: Some(&out),
+        ..Default::default()
+    };
+    let rows = compare(&src, GainPreset::Tuned, &table_i(), files, &[], None).unwrap();
     assert_eq!(rows.len(), 4);
+    four_runs_are_four_recordings_of_one_application(&out.join(COMPARE_RRD));
+    let _ = std::fs::remove_dir_all(&out);
     for r in &rows {
         assert!(
             r.stable,

@@ -16,14 +16,22 @@ use rerun::log::{Chunk, LogMsg};
 /// Rows per entity in the recording store: (static rows, temporal rows).
 type Counts = BTreeMap<String, (usize, usize)>;
 
+/// The blueprint's chunks: entity path and the chunk as text.
+type BlueprintChunks = Vec<(String, String)>;
+
 fn count(msgs: impl IntoIterator<Item = LogMsg>) -> (Counts, usize) {
+    let (c, bp) = count_with_blueprint(msgs);
+    (c, bp.len())
+}
+
+fn count_with_blueprint(msgs: impl IntoIterator<Item = LogMsg>) -> (Counts, BlueprintChunks) {
     let mut out = Counts::new();
-    let mut blueprint_chunks = 0;
+    let mut blueprint = BlueprintChunks::new();
     for m in msgs {
         if let LogMsg::ArrowMsg(store, arrow) = m {
             let chunk = Chunk::from_arrow_msg(&arrow).expect("chunk decodes");
             if store.kind() != rerun::StoreKind::Recording {
-                blueprint_chunks += 1;
+                blueprint.push((chunk.entity_path().to_string(), format!("{chunk}")));
                 continue;
             }
             let e = out
@@ -42,22 +50,88 @@ fn count(msgs: impl IntoIterator<Item = LogMsg>) -> (Counts, usize) {
             }
         }
     }
-    (out, blueprint_chunks)
+    (out, blueprint)
 }
 
 fn record_in_memory(scene: &str, sets: &[&str]) -> (Counts, usize, usize) {
+    let (c, bp, ticks) = record_in_memory_as(scene, sets, true);
+    (c, bp.len(), ticks)
+}
+
+/// A run recorded as to a live viewer (`live`) or to a file.
+fn record_in_memory_as(scene: &str, sets: &[&str], live: bool) -> (Counts, BlueprintChunks, usize) {
     let (scene, model) = common::load(scene, sets);
     let mut sim = Sim::new(&scene, model).expect("sim builds");
     let (rec, storage) = rerun::RecordingStreamBuilder::new("boomlab-test")
         .memory()
         .expect("memory stream");
-    let mut sink = RerunSink::new(rec, Scenery::of(&sim), scene.rates.control_hz, true);
+    let mut sink = RerunSink::new(rec, Scenery::of(&sim), scene.rates.control_hz, live);
     sim.run(&mut sink).expect("run");
     sink.finish().expect("finish");
     let ticks = sink.rows_received();
     drop(sink);
-    let (counts, bp) = count(storage.take());
+    let (counts, bp) = count_with_blueprint(storage.take());
     (counts, bp, ticks)
+}
+
+#[test]
+fn the_blueprint_opens_on_the_machine_and_a_tab_per_figure() {
+    // Rule: the blueprint sets the 3D view's eye and every plot's legend corner, and holds a
+    // tab per figure of the HIAB paper; the tip velocities of Fig. 7 have a row per tick.
+    let short = [
+        "duration_s=1.3",
+        "path.start_s=0.5",
+        "path.points_m=[[1.8, 0.4], [1.9, 0.45]]",
+        "path.segment_s=0.6",
+    ];
+    for live in [false, true] {
+        let (c, bp, ticks) = record_in_memory_as("hiab_path_sfc_mems.toml", &short, live);
+        let ends = |s: &str| bp.iter().filter(|(e, _)| e.ends_with(s)).count();
+        assert_eq!(ends("/EyeControls3D"), 1, "live {live}");
+        // A legend corner for every time-series view, and there are many of them.
+        let views = bp
+            .iter()
+            .filter(|(e, text)| {
+                e.starts_with("/view/")
+                    && e.matches('/').count() == 2
+                    && text.contains("TimeSeries")
+            })
+            .count();
+        assert!(views >= 20, "{views} time-series views");
+        assert_eq!(ends("/PlotLegend"), views, "live {live}");
+        let text: String = bp.iter().map(|(_, t)| t.as_str()).collect();
+        for tab in [
+            "overview",
+            "Fig. 5: α",
+            "Fig. 7: tip velocity",
+            "Fig. 8: e_c",
+            "Figs. 9–10: controller outputs",
+            "hydraulics",
+        ] {
+            assert!(text.contains(tab), "no tab {tab:?} (live {live})");
+        }
+        for e in ["plots/tip_velocity/x", "plots/tip_velocity/y"] {
+            assert_eq!(c.get(e).map(|v| v.1), Some(ticks), "{e}");
+        }
+    }
+    // The linear stand has its own layout.
+    for (scene, tabs) in [
+        (
+            "linear_comp_u80_p9_on.toml",
+            &["position", "h_a, h_b windows", "velocity and acceleration"][..],
+        ),
+        (
+            "linear_wire_pid_step.toml",
+            &["draw-wire loop", "hydraulics"][..],
+        ),
+    ] {
+        let (_, bp, _) = record_in_memory_as(scene, &["duration_s=0.5"], false);
+        let text: String = bp.iter().map(|(_, t)| t.as_str()).collect();
+        for tab in tabs {
+            assert!(text.contains(tab), "{scene}: no tab {tab:?}");
+        }
+        assert!(!text.contains("Fig. 5"), "{scene}: the HIAB figures");
+    }
 }
 
 #[test]

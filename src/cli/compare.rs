@@ -21,7 +21,8 @@ pub struct Args {
     #[arg(long, conflicts_with_all = ["gains", "out"])]
     pub envelope: bool,
     /// Also write each run's telemetry.csv, sensors.csv and summary.json to
-    /// DIR/<controller>_<feedback>/, and the table to DIR/compare.json.
+    /// DIR/<controller>_<feedback>/, the table to DIR/compare.json, and the four runs to
+    /// DIR/compare.rrd, each a recording of its own of the application "boomlab compare".
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Also write the paper's figures from the four runs to DIR: Fig. 5 (fed-back α̂,

@@ -12,13 +12,20 @@ use crate::control::margin::{ka_gain_margin, AccelChain, LoopParts};
 use crate::control::presets::{tuned_gains, GainPreset, FEEDBACK_SOURCES};
 use crate::error::{Error, Result};
 use crate::estimation::EstimatorKind;
-use crate::experiments::toolkit::figures::{paper_figures, FigureRun};
+use crate::experiments::toolkit::figures::{overlay_plots, paper_figures, FigureRun};
 use crate::experiments::toolkit::outputs::{summarize, write_outputs};
 use crate::experiments::toolkit::path::{gain_map, path_run, u_rate_rms, PathConfig, PathRun};
 use crate::experiments::toolkit::table_i;
 use crate::scene::{self, SceneSource};
 use crate::sim::Sim;
 use crate::telemetry::e_c_of;
+use crate::viz::{self, MultiRecording, Scenery};
+
+/// The recording `compare --out DIR` writes: the four runs, each a recording of
+/// [`COMPARE_APP`] named `<controller>_<feedback>`.
+pub const COMPARE_RRD: &str = "compare.rrd";
+/// The application of the four runs' recordings.
+pub const COMPARE_APP: &str = "boomlab compare";
 
 #[derive(Clone, Debug, Serialize)]
 pub struct CompareRow {
@@ -186,6 +193,15 @@ pub fn compare(
         .unwrap_or_default();
     let mut rows = Vec::new();
     let mut kept: Vec<FigureRun> = Vec::new();
+    let mut sceneries = Vec::new();
+    // The four runs in one recording, each a recording of its own (where this build records).
+    let multi = match files.runs {
+        Some(dir) if viz::CAN_RECORD => {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+            Some(MultiRecording::create(&dir.join(COMPARE_RRD), COMPARE_APP)?)
+        }
+        _ => None,
+    };
     let mut joints = Vec::new();
     for controller in [ControllerKind::P, ControllerKind::Sfc] {
         for feedback in [EstimatorKind::Encoder, EstimatorKind::Mems] {
@@ -208,6 +224,11 @@ pub fn compare(
                 let summary = summarize(&run.sim, &run.rec, &run.result, run.wall_s);
                 let dir = dir.join(format!("{cname}_{fname}"));
                 write_outputs(&dir, &run.rec, &summary)?;
+            }
+            if multi.is_some() {
+                // The scenery of the run's initial state: a fresh simulation of its scene.
+                let fresh = Sim::new(run.sim.scene(), run.sim.model().clone())?;
+                sceneries.push((Scenery::of(&fresh), fresh.scene().rates.control_hz));
             }
             let PathRun {
                 rec,
@@ -239,10 +260,20 @@ pub fn compare(
                 predicted_damping,
                 ka_margin_linear: ka_margins(&sim, feedback, table_i),
             });
-            if files.figures.is_some() {
+            if files.figures.is_some() || multi.is_some() {
                 kept.push((cname, fname, rec));
             }
         }
+    }
+    if let Some(m) = multi {
+        // Each run's recording holds the four overlaid too, in tabs of their own.
+        let overlay = std::sync::Arc::new(overlay_plots(&kept, &joints));
+        for ((c, f, rec), (scenery, hz)) in kept.iter().zip(sceneries) {
+            let mut sink = m.sink(&format!("{c}_{f}"), scenery, hz, Some(overlay.clone()))?;
+            rec.replay(&mut sink)?;
+            sink.finish()?;
+        }
+        m.finish()?;
     }
     if let Some(dir) = files.figures {
         paper_figures(&kept, &joints, dir, files.machine)?;

@@ -76,6 +76,25 @@ impl Sink for Recording {
 }
 
 impl Recording {
+    /// Feeds the kept run into `sink` as the run fed it: the layout, the sensor table's, the
+    /// rows, then the sensor rows.
+    pub fn replay(&self, sink: &mut dyn Sink) -> Result<()> {
+        sink.begin(&Columns {
+            channels: self.channels.clone(),
+            names: self.columns.clone(),
+        })?;
+        if let Some(s) = &self.sensors {
+            sink.begin_sensors(&s.columns)?;
+        }
+        for r in &self.rows {
+            sink.row(r)?;
+        }
+        for r in self.sensors.iter().flat_map(|s| &s.rows) {
+            sink.sensor_row(r)?;
+        }
+        Ok(())
+    }
+
     pub fn index(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c == name)
     }

@@ -4,7 +4,7 @@
 
 use super::options::RecordOptions;
 use super::scenery::Scenery;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::telemetry::{Columns, Sink};
 
 /// No value of this type exists in a build without Rerun.
@@ -41,6 +41,30 @@ impl Sink for RerunSink {
     }
     fn row(&mut self, _: &[f64]) -> Result<()> {
         match *self {}
+    }
+}
+
+/// No value of this type exists in a build without Rerun.
+pub enum MultiRecording {}
+
+impl MultiRecording {
+    pub fn create(path: &std::path::Path, _app: &'static str) -> Result<MultiRecording> {
+        Err(Error::Recording(format!(
+            "{}: this boomlab was built without the `rerun` feature",
+            path.display()
+        )))
+    }
+    pub fn sink(
+        &self,
+        _: &str,
+        _: Scenery,
+        _: f64,
+        _: Option<std::sync::Arc<super::extra::ExtraPlots>>,
+    ) -> Result<RerunSink> {
+        match *self {}
+    }
+    pub fn finish(self) -> Result<()> {
+        match self {}
     }
 }
 

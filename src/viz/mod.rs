@@ -26,7 +26,12 @@ mod absent;
 // Without Rerun, the recording's geometry and grouping are built but never sent.
 #[cfg_attr(not(feature = "rerun"), allow(dead_code, unused_imports))]
 mod convert;
+mod extra;
 pub mod figure;
+#[cfg(feature = "rerun")]
+mod layout;
+#[cfg(feature = "rerun")]
+mod multi;
 mod options;
 #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
 mod scenery;
@@ -43,13 +48,19 @@ use std::path::{Path, PathBuf};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
 #[cfg(not(feature = "rerun"))]
-pub use absent::{open_stream, RecordingStream, RerunSink};
+pub use absent::{open_stream, MultiRecording, RecordingStream, RerunSink};
 pub use convert::TIMELINE;
+pub use extra::{ExtraPlots, ExtraSeries};
+#[cfg(feature = "rerun")]
+pub use multi::MultiRecording;
 pub use options::RecordOptions;
 pub use scenery::Scenery;
-pub use series::{sensor_series, telemetry_series, Series};
+pub use series::{palette, sensor_series, telemetry_series, Series};
 #[cfg(feature = "rerun")]
 pub use sink::RerunSink;
+
+/// Whether this build can record (the `rerun` feature).
+pub const CAN_RECORD: bool = cfg!(feature = "rerun");
 
 /// The default viewer URL (`rerun --serve`/`rerun` listen there).
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";

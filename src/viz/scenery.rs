@@ -4,7 +4,8 @@ use nalgebra::Isometry3;
 
 use super::convert::{entity_name, v3};
 use super::series::{sensor_series, Series};
-use crate::model::MachineModel;
+use crate::estimation::EstimatorKind;
+use crate::model::{JointKind, MachineModel, ShapeKind};
 use crate::sim::{BodyPoint, Sim};
 use crate::telemetry::{Channel, Quantity};
 
@@ -42,6 +43,49 @@ pub struct Scenery {
     pub(super) sensor_series: Vec<Option<Series>>,
     /// The angle channel of each joint.
     pub(super) q_channels: Vec<Channel>,
+    /// Whether each coordinate is a length (a prismatic joint's) rather than an angle.
+    pub(super) prismatic: Vec<bool>,
+    /// The fed-back estimator (the one estimate shown when the recording opens).
+    pub(super) feedback: EstimatorKind,
+    /// The run's length (s).
+    pub(super) duration_s: f64,
+    /// The boom plane: origin, horizontal, up (world).
+    pub(super) plane: [[f64; 3]; 3],
+    /// What the 3D view frames: the machine's visuals at the initial pose (and at a prismatic
+    /// joint's limits: the whole stroke) and the desired path, world min and max corners (m).
+    pub(super) bounds: ([f64; 3], [f64; 3]),
+}
+
+/// A radius that holds a visual shape (m), for the 3D view's framing.
+fn shape_radius(k: &ShapeKind) -> f64 {
+    match k {
+        ShapeKind::Box { half_extents_m } => half_extents_m.norm(),
+        ShapeKind::Cylinder { radius_m, length_m } | ShapeKind::Capsule { radius_m, length_m } => {
+            (radius_m * radius_m + 0.25 * length_m * length_m).sqrt() + radius_m
+        }
+        ShapeKind::Sphere { radius_m } => *radius_m,
+        ShapeKind::Mesh { .. } => 0.0,
+    }
+}
+
+/// The world box that holds every visual of the machine at pose `q`, grown into `b`.
+fn grow_by_pose(b: &mut ([f64; 3], [f64; 3]), model: &MachineModel, q: &[f64]) {
+    let x_wb = model.body_poses(q);
+    for (body, x) in model.bodies.iter().zip(&x_wb) {
+        for v in &body.visuals {
+            if matches!(v.kind, ShapeKind::Mesh { .. }) {
+                continue;
+            }
+            let c = (x * v.x_bs).translation.vector;
+            // A box's half extents are rarely all along the world axes: the shape's bounding
+            // sphere is a safe (if loose) hull.
+            let r = shape_radius(&v.kind);
+            for k in 0..3 {
+                b.0[k] = b.0[k].min(c[k] - r);
+                b.1[k] = b.1[k].max(c[k] + r);
+            }
+        }
+    }
 }
 
 impl Scenery {
@@ -108,7 +152,7 @@ impl Scenery {
             })
             .unwrap_or_default();
         let (o, h, up) = sim.boom_plane();
-        let path_w = sim.path().map(|p| {
+        let path_w: Option<Vec<[f32; 3]>> = sim.path().map(|p| {
             p.points
                 .iter()
                 .map(|xy| v3(&(o + h * xy[0] + up * xy[1])))
@@ -118,7 +162,43 @@ impl Scenery {
         let q_channels = (0..model.n_coords())
             .map(|j| Channel::Joint(j, Quantity::Q))
             .collect();
+        let prismatic = (0..model.n_coords())
+            .map(|j| {
+                model
+                    .joints
+                    .get(j)
+                    .is_some_and(|jt| jt.kind == JointKind::Prismatic)
+            })
+            .collect();
+        let mut bounds = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        let q0 = sim.q().to_vec();
+        grow_by_pose(&mut bounds, &model, &q0);
+        for (j, joint) in model.joints.iter().enumerate() {
+            if let (JointKind::Prismatic, Some((lo, hi))) = (joint.kind, joint.limits) {
+                for end in [lo, hi] {
+                    let mut q = q0.clone();
+                    q[j] = end;
+                    grow_by_pose(&mut bounds, &model, &q);
+                }
+            }
+        }
+        for p in path_w.iter().flatten() {
+            for k in 0..3 {
+                bounds.0[k] = bounds.0[k].min(p[k] as f64);
+                bounds.1[k] = bounds.1[k].max(p[k] as f64);
+            }
+        }
+        if bounds.0[0] > bounds.1[0] {
+            // No visuals and no path: a metre around the origin.
+            bounds = ([-1.0; 3], [1.0; 3]);
+        }
+        let scene = sim.scene();
         Scenery {
+            prismatic,
+            feedback: scene.estimation.feedback,
+            duration_s: scene.duration_s,
+            plane: [o.into(), h.into(), up.into()],
+            bounds,
             body_entities,
             cylinders,
             sensors,

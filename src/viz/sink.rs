@@ -34,15 +34,34 @@ impl RerunSink {
     /// A sink whose rows go out every [`Self::CHUNK_S`], or every [`Self::LIVE_CHUNK_S`] if
     /// `live`.
     pub fn new(rec: RecordingStream, scenery: Scenery, control_hz: f64, live: bool) -> RerunSink {
+        Self::with_extra(rec, scenery, control_hz, live, None)
+    }
+
+    /// [`RerunSink::new`], with series from outside the run recorded beside its own.
+    pub fn with_extra(
+        rec: RecordingStream,
+        scenery: Scenery,
+        control_hz: f64,
+        live: bool,
+        extra: Option<std::sync::Arc<super::extra::ExtraPlots>>,
+    ) -> RerunSink {
         let chunk_s = if live {
             Self::LIVE_CHUNK_S
         } else {
             Self::CHUNK_S
         };
         let (tx, rx) = std::sync::mpsc::sync_channel::<Msg>(Self::QUEUE);
+        let extents = super::layout::Extents::new(scenery.duration_s);
         let mut streamer = Streamer {
             rec,
             scenery,
+            live,
+            blueprint_sent: false,
+            extents,
+            tip_cols: None,
+            last_tip_row: None,
+            velocity_groups: Vec::new(),
+            extra,
             columns: Columns::default(),
             groups: Vec::new(),
             sensor_groups: Vec::new(),
@@ -59,6 +78,9 @@ impl RerunSink {
                     if result.is_ok() {
                         result = streamer.handle(msg);
                     }
+                }
+                if result.is_ok() {
+                    result = streamer.end();
                 }
                 (streamer.rec, result)
             })

@@ -2,21 +2,24 @@
 //! of rows sent as columns.
 
 use nalgebra::Point3;
-use rerun::blueprint::components::{PanelState, PlayState};
-use rerun::blueprint::{
-    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel,
-    Spatial3DView, Tabs, TextLogView, TimePanel, TimeSeriesView, Vertical,
-};
 use rerun::{RecordingStream, TimeColumn};
 
 use super::convert::{color, frame_along, quat, rr_err, transform, v3, TIMELINE};
+use super::layout::{self, Extents};
 use super::scenery::Scenery;
-use super::series::{group_series, telemetry_series, Group};
-use crate::control::loops::{DriveSignal, LoopChannel, WireSignal};
+use super::series::{group_series, palette, telemetry_series, Group, Member};
 use crate::error::Result;
 use crate::model::ShapeKind;
 use crate::sim::BodyPoint;
 use crate::telemetry::{Channel, Columns};
+
+/// Which of the streamer's groups a block of rows feeds.
+#[derive(Clone, Copy)]
+enum GroupSet {
+    Telemetry,
+    Sensors,
+    Velocity,
+}
 
 /// Builds and sends the recording's chunks, on the worker thread of a [`RerunSink`].
 pub(super) struct Streamer {
@@ -28,6 +31,20 @@ pub(super) struct Streamer {
     pub(super) traced_pieces: usize,
     pub(super) last_tip: Option<[f32; 3]>,
     pub(super) t_col: usize,
+    /// A live viewer watches: the blueprint goes out at the start (its legends where the
+    /// viewer puts them), not at the end with each legend in its plot's free corner.
+    pub(super) live: bool,
+    pub(super) blueprint_sent: bool,
+    /// Each plot's data extent over time, for its legend's corner.
+    pub(super) extents: Extents,
+    /// The columns of the tip's x, y and their references, for its velocities (Fig. 7).
+    pub(super) tip_cols: Option<[usize; 4]>,
+    /// The previous row's time and tip columns.
+    pub(super) last_tip_row: Option<(f64, [f64; 4])>,
+    /// The tip velocities, plotted from [`Streamer::velocity_rows`].
+    pub(super) velocity_groups: Vec<Group>,
+    /// Series from outside the run, in tabs of their own.
+    pub(super) extra: Option<std::sync::Arc<super::extra::ExtraPlots>>,
 }
 
 /// What the simulation thread hands the worker.
@@ -40,60 +57,6 @@ pub(super) enum Msg {
 }
 
 impl Streamer {
-    /// The default layout: the 3D view beside the main plots, more plots in tabs, the time
-    /// panel on `sim_time`.
-    fn blueprint(&self) -> Blueprint {
-        let plot = |name: &str, path: &str| -> ContainerLike {
-            TimeSeriesView::new(name)
-                .with_origin(path)
-                .with_contents([format!("+ {path}/**")])
-                .into()
-        };
-        // The second main plot is what the run is about: e_c on a path, the drive's
-        // positions on the linear stand, the wire loop's on the draw-wire scenes.
-        let has = |c: LoopChannel| self.columns.index(Channel::Loop(c)).is_some();
-        let second = if has(LoopChannel::Drive(DriveSignal::ModelPosition)) {
-            plot("linear drive positions (m)", "/plots/drive/position")
-        } else if has(LoopChannel::Wire(WireSignal::Reading)) {
-            plot("draw-wire loop (m)", "/plots/wire/position")
-        } else {
-            plot("tracking error e_c (m)", "/plots/e_c")
-        };
-        let main = Vertical::new([
-            plot("joint positions (rad, m)", "/plots/angle"),
-            second,
-            plot("valve command and spool", "/plots/valve"),
-            plot("chamber pressures (MPa)", "/plots/pressure"),
-        ]);
-        let more = Tabs::new([
-            plot("joint rates (rad/s, m/s)", "/plots/rate"),
-            plot("joint accelerations (rad/s², m/s²)", "/plots/accel"),
-            plot("cylinder forces (kN)", "/plots/force"),
-            plot("cylinder length and rate (m, m/s)", "/plots/cylinder"),
-            plot("tip (m)", "/plots/tip"),
-            plot("raw sensor channels (m/s², rad/s)", "/sensors"),
-            plot("linear drive (m, m/s, m/s²)", "/plots/drive"),
-            plot("draw-wire loop (m, command)", "/plots/wire"),
-            TextLogView::new("events").with_origin("/events").into(),
-        ]);
-        let right = Vertical::new([main.into(), more.into()]).with_row_shares([3.0, 1.0]);
-        let root = Horizontal::new([
-            Spatial3DView::new("machine").with_origin("/world").into(),
-            right.into(),
-        ])
-        .with_column_shares([1.0, 1.0]);
-        // Following: a live run shows the newest tick, a finished one opens at its end (the
-        // whole traced path); the side panels start collapsed to leave room for the views.
-        Blueprint::new(root)
-            .with_time_panel(
-                TimePanel::new()
-                    .with_timeline(TIMELINE)
-                    .with_play_state(PlayState::Following),
-            )
-            .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
-            .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
-    }
-
     /// Static content: coordinates, URDF visuals, cylinders, sensors, desired path, series names.
     fn log_static(&self) -> Result<()> {
         let rec = &self.rec;
@@ -203,24 +166,40 @@ impl Streamer {
         self.log_series_names(&self.groups)
     }
 
+    /// Each group's legend names, colours and which series show when the recording opens.
     fn log_series_names(&self, groups: &[Group]) -> Result<()> {
         for g in groups {
             self.rec
                 .log_static(
                     g.entity.as_str(),
-                    &rerun::SeriesLines::new().with_names(g.members.iter().map(|m| m.2.clone())),
+                    &rerun::SeriesLines::new()
+                        .with_names(g.members.iter().map(|m| m.label.clone()))
+                        .with_colors(g.members.iter().map(|m| {
+                            let [r, gr, b] = m.color;
+                            rerun::Color::from_rgb(r, gr, b)
+                        }))
+                        .with_visible_series(g.members.iter().map(|m| m.visible)),
                 )
                 .map_err(rr_err)?;
         }
         Ok(())
     }
 
-    fn send_groups(&self, groups: &[Group], rows: &[Vec<f64>], t: &[f64]) -> Result<()> {
+    fn send_groups(&mut self, which: GroupSet, rows: &[Vec<f64>], t: &[f64]) -> Result<()> {
+        let groups = match which {
+            GroupSet::Telemetry => &self.groups,
+            GroupSet::Sensors => &self.sensor_groups,
+            GroupSet::Velocity => &self.velocity_groups,
+        };
         for g in groups {
             let n = g.members.len();
             let mut vals = Vec::with_capacity(rows.len() * n);
-            for r in rows {
-                vals.extend(g.members.iter().map(|&(i, scale, _)| r[i] * scale));
+            for (r, &tk) in rows.iter().zip(t) {
+                for (k, m) in g.members.iter().enumerate() {
+                    let v = r[m.col] * m.scale;
+                    self.extents.add(&g.entity, n, k, tk, v);
+                    vals.push(v);
+                }
             }
             self.rec
                 .send_columns(
@@ -235,11 +214,39 @@ impl Streamer {
         Ok(())
     }
 
+    /// The tip's velocities of each row (desired x, true x, desired y, true y; m/s), by
+    /// backward differences (zero at the first tick, where the machine is at rest).
+    fn velocity_rows(&mut self, rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        let Some(cols) = self.tip_cols else {
+            return Vec::new();
+        };
+        rows.iter()
+            .map(|r| {
+                let (t, x) = (r[self.t_col], cols.map(|c| r[c]));
+                let v = match self.last_tip_row {
+                    Some((t0, x0)) if t > t0 => [0, 1, 2, 3].map(|k| (x[k] - x0[k]) / (t - t0)),
+                    _ => [0.0; 4],
+                };
+                self.last_tip_row = Some((t, x));
+                v.to_vec()
+            })
+            .collect()
+    }
+
     /// Sends a block of telemetry rows and the sensor rows of the same ticks.
     fn send_block(&mut self, rows: &[Vec<f64>], sensor_rows: &[Vec<f64>]) -> Result<()> {
+        // A live viewer gets the blueprint with the first rows (after the sensor table's
+        // layout is known).
+        if self.live && !self.blueprint_sent {
+            self.send_blueprint()?;
+        }
         if !rows.is_empty() {
             let t: Vec<f64> = rows.iter().map(|r| r[self.t_col]).collect();
-            self.send_groups(&self.groups, rows, &t)?;
+            self.send_groups(GroupSet::Telemetry, rows, &t)?;
+            if self.tip_cols.is_some() {
+                let v = self.velocity_rows(rows);
+                self.send_groups(GroupSet::Velocity, &v, &t)?;
+            }
             if let Some(last) = self.flush_geometry(rows, &t)? {
                 self.last_tip = Some(last);
                 self.traced_pieces += 1;
@@ -247,7 +254,7 @@ impl Streamer {
         }
         if !sensor_rows.is_empty() {
             let ts: Vec<f64> = sensor_rows.iter().map(|r| r[0]).collect();
-            self.send_groups(&self.sensor_groups, sensor_rows, &ts)?;
+            self.send_groups(GroupSet::Sensors, sensor_rows, &ts)?;
         }
         Ok(())
     }
@@ -348,19 +355,144 @@ impl Streamer {
 
     fn begin(&mut self, columns: Columns) -> Result<()> {
         // Every coordinate's name: the compliant joints' deflections are plotted too.
-        let joints = self.scenery.model.coord_names();
+        let sc = &self.scenery;
+        let joints = sc.model.coord_names();
         let series: Vec<_> = columns
             .channels
             .iter()
-            .map(|c| telemetry_series(c, &joints))
+            .map(|c| telemetry_series(c, &joints, &sc.prismatic, Some(sc.feedback)))
             .collect();
         self.groups = group_series(&series);
         self.t_col = columns.index(Channel::Time).unwrap_or(0);
+        let tip = [
+            Channel::TipXRef,
+            Channel::TipX,
+            Channel::TipYRef,
+            Channel::TipY,
+        ]
+        .map(|c| columns.index(c));
+        if let [Some(xr), Some(x), Some(yr), Some(y)] = tip {
+            self.tip_cols = Some([xr, x, yr, y]);
+            let member = |col: usize, axis: &str, kind: &str, color: [u8; 3]| Member {
+                col,
+                scale: 1.0,
+                label: format!("tip d{axis}/dt {kind} (m/s)"),
+                key: kind.to_string(),
+                color,
+                visible: true,
+            };
+            self.velocity_groups = ["x", "y"]
+                .iter()
+                .enumerate()
+                .map(|(k, axis)| Group {
+                    entity: format!("plots/tip_velocity/{axis}"),
+                    members: vec![
+                        member(2 * k, axis, "desired", palette::REFERENCE),
+                        member(2 * k + 1, axis, "true", palette::TRUTH),
+                    ],
+                })
+                .collect();
+        }
         self.columns = columns;
-        self.blueprint()
-            .send(&self.rec, BlueprintActivation::default())
-            .map_err(rr_err)?;
-        self.log_static()
+        self.log_static()?;
+        self.log_series_names(&self.velocity_groups)?;
+        self.send_extra()?;
+        // The static content goes out ahead of the rows (the batcher would hold it for a
+        // while): a viewer that shows a file while it loads draws the machine and names the
+        // series from the start, and so does a recording cut short.
+        self.rec.flush_blocking().map_err(rr_err)
+    }
+
+    /// The series from outside the run, each sent whole.
+    fn send_extra(&mut self) -> Result<()> {
+        let Some(extra) = self.extra.clone() else {
+            return Ok(());
+        };
+        // Each plot's members (the series under its entity), for its legend's corner.
+        let plot_of = |e: &str| {
+            e.rsplit_once('/')
+                .map_or(e.to_string(), |p| p.0.to_string())
+        };
+        let mut count = std::collections::BTreeMap::<String, usize>::new();
+        for x in &extra.series {
+            *count.entry(plot_of(&x.entity)).or_default() += 1;
+        }
+        for x in &extra.series {
+            let [r, g, b] = x.color;
+            self.rec
+                .log_static(
+                    x.entity.as_str(),
+                    &rerun::SeriesLines::new()
+                        .with_names([x.label.clone()])
+                        .with_colors([rerun::Color::from_rgb(r, g, b)])
+                        .with_visible_series([x.visible]),
+                )
+                .map_err(rr_err)?;
+            self.rec
+                .send_columns(
+                    x.entity.as_str(),
+                    [TimeColumn::new_duration_secs(TIMELINE, x.t.iter().copied())],
+                    rerun::Scalars::new(x.values.iter().copied())
+                        .columns_of_unit_batches()
+                        .map_err(rr_err)?,
+                )
+                .map_err(rr_err)?;
+            let plot = plot_of(&x.entity);
+            let index = extra
+                .series
+                .iter()
+                .filter(|y| plot_of(&y.entity) == plot)
+                .position(|y| y.entity == x.entity)
+                .unwrap_or(0);
+            if x.visible {
+                for (&t, &v) in x.t.iter().zip(&x.values) {
+                    self.extents.add(&plot, count[&plot], index, t, v);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The blueprint, with each legend in its plot's free corner so far.
+    fn send_blueprint(&mut self) -> Result<()> {
+        let mut all = self.groups.clone();
+        all.extend(self.velocity_groups.iter().cloned());
+        let tree = layout::plan(&all, &self.sensor_groups, self.extra.as_deref());
+        let extents = &self.extents;
+        let corner = |p: &layout::Plot| {
+            // Each group the plot shows, with the members it shows.
+            let shown: Vec<(&str, Vec<bool>)> = all
+                .iter()
+                .filter(|g| p.covers(&g.entity))
+                .map(|g| {
+                    let flags = p
+                        .overrides
+                        .iter()
+                        .find(|(e, _)| *e == g.entity)
+                        .map(|(_, f)| f.clone())
+                        .unwrap_or_else(|| g.members.iter().map(|m| m.visible).collect());
+                    (g.entity.as_str(), flags)
+                })
+                .collect();
+            let mut parts: Vec<(&str, &[bool])> =
+                shown.iter().map(|(e, f)| (*e, f.as_slice())).collect();
+            // The series from outside the run are kept under their plot's entity.
+            if !all.iter().any(|g| g.entity == p.entity) {
+                parts.push((p.entity.as_str(), &[]));
+            }
+            extents.free_corner(&parts)
+        };
+        layout::send(&self.rec, &tree, layout::eye(&self.scenery), &corner)?;
+        self.blueprint_sent = true;
+        Ok(())
+    }
+
+    /// After the last block: the blueprint, unless a live viewer had it from the start.
+    pub(super) fn end(&mut self) -> Result<()> {
+        if !self.blueprint_sent {
+            self.send_blueprint()?;
+        }
+        Ok(())
     }
 
     fn begin_sensors(&mut self) -> Result<()> {

@@ -11,6 +11,7 @@ use crate::telemetry::{Channel, CylinderSignal, Quantity, Recording};
 use plotters::style::RGBColor;
 
 use crate::viz::figure::{Figure, Mark, Panel, Series, COLORS, GREY};
+use crate::viz::{palette, ExtraPlots, ExtraSeries};
 
 /// The true α behind the estimates.
 const LIGHT: RGBColor = RGBColor(200, 200, 200);
@@ -266,4 +267,145 @@ pub fn paper_figures(
         files.extend(write(dir, stem, title, top, columns, (1200, 800))?);
     }
     Ok(files)
+}
+
+/// The colour of each of the four runs in the overlays: encoder feedback warm (P red, SFC
+/// orange), MEMS cool (P green, SFC violet).
+fn run_color(controller: &str, feedback: &str) -> [u8; 3] {
+    match (controller, feedback) {
+        ("p", "encoder") => [235, 70, 70],
+        ("p", _) => [80, 205, 110],
+        (_, "encoder") => [255, 170, 60],
+        _ => [190, 125, 255],
+    }
+}
+
+/// The paper's figures as plots of the four runs overlaid, for `compare --out`'s recording:
+/// Fig. 5 (the true α and the SFC runs' fed-back α̂), Fig. 7 (the tip's velocities, desired
+/// and each run's), Fig. 8 (each run's e_c), Figs. 9–10 (each run's valve commands). Entities
+/// under `compare/`, every control tick.
+pub fn overlay_plots(runs: &[FigureRun], joints: &[(usize, String)]) -> ExtraPlots {
+    let mut series = Vec::new();
+    let mut push = |entity: String, label: String, color: [u8; 3], t: &[f64], v: Vec<f64>| {
+        series.push(ExtraSeries {
+            entity,
+            label,
+            color,
+            visible: true,
+            t: t.to_vec(),
+            values: v,
+        })
+    };
+    let name = |c: &str, f: &str| format!("{} {}", ctrl_label(c), label(f));
+    let key = |c: &str, f: &str| format!("{c}_{f}");
+    let find = |c: &str, f: &str| runs.iter().find(|r| r.0 == c && r.1 == f).map(|r| &r.2);
+    // Fig. 8.
+    for (c, f, r) in runs {
+        let t = r.series(Channel::Time);
+        push(
+            format!("compare/e_c/{}", key(c, f)),
+            format!("{} e_c (m)", name(c, f)),
+            run_color(c, f),
+            &t,
+            r.series(Channel::TrackingError),
+        );
+    }
+    // Fig. 7.
+    for (axis, ch, ch_ref) in [
+        ("x", Channel::TipX, Channel::TipXRef),
+        ("y", Channel::TipY, Channel::TipYRef),
+    ] {
+        if let Some((_, _, r)) = runs.first() {
+            let t = r.series(Channel::Time);
+            push(
+                format!("compare/tip_velocity/{axis}/desired"),
+                format!("desired d{axis}/dt (m/s)"),
+                palette::REFERENCE,
+                &t,
+                rate(&t, &r.series(ch_ref)),
+            );
+        }
+        for (c, f, r) in runs {
+            let t = r.series(Channel::Time);
+            push(
+                format!("compare/tip_velocity/{axis}/{}", key(c, f)),
+                format!("{} d{axis}/dt (m/s)", name(c, f)),
+                run_color(c, f),
+                &t,
+                rate(&t, &r.series(ch)),
+            );
+        }
+    }
+    // Fig. 5 and Figs. 9–10, per joint.
+    for (j, jn) in joints {
+        if let Some(r) = find("sfc", "mems") {
+            let t = r.series(Channel::Time);
+            push(
+                format!("compare/alpha/{jn}/true"),
+                format!("{jn} true α (rad/s²)"),
+                palette::TRUTH,
+                &t,
+                r.series(Channel::Joint(*j, Quantity::Qdd)),
+            );
+        }
+        for f in ["encoder", "mems"] {
+            if let Some(r) = find("sfc", f) {
+                let t = r.series(Channel::Time);
+                push(
+                    format!("compare/alpha/{jn}/{}", key("sfc", f)),
+                    format!("{jn} α̂ fed back, {} (rad/s²)", name("sfc", f)),
+                    run_color("sfc", f),
+                    &t,
+                    r.series(Channel::FedBack(*j, Quantity::Qdd)),
+                );
+            }
+        }
+        for (c, f, r) in runs {
+            let t = r.series(Channel::Time);
+            push(
+                format!("compare/u/{jn}/{}", key(c, f)),
+                format!("{jn} u, {} (±1)", name(c, f)),
+                run_color(c, f),
+                &t,
+                r.series(Channel::Cylinder(*j, CylinderSignal::Command)),
+            );
+        }
+    }
+    let per_joint = |what: &str, dir: &str| -> Vec<(String, String)> {
+        joints
+            .iter()
+            .map(|(_, jn)| (format!("{jn}: {what}"), format!("compare/{dir}/{jn}")))
+            .collect()
+    };
+    let tabs = vec![
+        (
+            "four runs: Fig. 8, e_c".to_string(),
+            vec![(
+                "e_c of the four runs".to_string(),
+                "compare/e_c".to_string(),
+            )],
+        ),
+        (
+            "four runs: Fig. 7, tip velocity".to_string(),
+            vec![
+                (
+                    "tip dx/dt: desired and the four runs".to_string(),
+                    "compare/tip_velocity/x".to_string(),
+                ),
+                (
+                    "tip dy/dt: desired and the four runs".to_string(),
+                    "compare/tip_velocity/y".to_string(),
+                ),
+            ],
+        ),
+        (
+            "four runs: Fig. 5, α".to_string(),
+            per_joint("the true α and the α̂ the SFC runs fed back", "alpha"),
+        ),
+        (
+            "four runs: Figs. 9–10, outputs".to_string(),
+            per_joint("the valve commands of the four runs", "u"),
+        ),
+    ];
+    ExtraPlots { tabs, series }
 }
