@@ -56,20 +56,25 @@ impl Extents {
 
     /// Takes in the value `v` of member `m` (of `n`) of `entity` at time `t`.
     pub(super) fn add(&mut self, entity: &str, n: usize, m: usize, t: f64, v: f64) {
-        if !v.is_finite() {
-            return;
+        let b = self.bin(t);
+        if let Some(member) = self.slot(entity, n).get_mut(m) {
+            widen(&mut member[b], v);
         }
+    }
+
+    /// The time bin of `t`.
+    pub(super) fn bin(&self, t: f64) -> usize {
+        let b = ((t / self.duration_s.max(1e-9)) * BINS as f64).floor();
+        (b.max(0.0) as usize).min(BINS - 1)
+    }
+
+    /// The bins of `entity`'s `n` members (made empty the first time).
+    pub(super) fn slot(&mut self, entity: &str, n: usize) -> &mut Vec<[[f64; 2]; BINS]> {
         if !self.by_entity.contains_key(entity) {
             let empty = [[f64::INFINITY, f64::NEG_INFINITY]; BINS];
             self.by_entity.insert(entity.to_string(), vec![empty; n]);
         }
-        let bins = self.by_entity.get_mut(entity).expect("inserted");
-        let b = ((t / self.duration_s.max(1e-9)) * BINS as f64).floor();
-        let b = (b.max(0.0) as usize).min(BINS - 1);
-        if let Some(member) = bins.get_mut(m) {
-            member[b][0] = member[b][0].min(v);
-            member[b][1] = member[b][1].max(v);
-        }
+        self.by_entity.get_mut(entity).expect("inserted")
     }
 
     /// The corner whose legend would cover the fewest time bins' data of the members of
@@ -95,6 +100,14 @@ impl Extents {
             }
         }
         choose_corner(&bins, entries)
+    }
+}
+
+/// Widens a bin's range to hold `v` (a value that is not finite is left out).
+pub(super) fn widen(bin: &mut [f64; 2], v: f64) {
+    if v.is_finite() {
+        bin[0] = bin[0].min(v);
+        bin[1] = bin[1].max(v);
     }
 }
 
@@ -257,7 +270,9 @@ pub(super) fn plan(groups: &[Group], sensor_groups: &[Group], extra: Option<&Ext
     };
     // A row of a signal's plots showing only the members `keep` accepts.
     let only_row = |signal: &str, what: &str, keep: &dyn Fn(&str) -> bool| {
-        per_joint(signal, &actuated, &|j, e| only(format!("{j}: {what}"), e, keep))
+        per_joint(signal, &actuated, &|j, e| {
+            only(format!("{j}: {what}"), e, keep)
+        })
     };
     // A row of a joint signal's plots with the estimators under them, hidden unless `all`.
     let estimates_row = |signal: &str, what: &str, joints: &[String], all: bool| {

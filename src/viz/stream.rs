@@ -191,13 +191,15 @@ impl Streamer {
             GroupSet::Sensors => &self.sensor_groups,
             GroupSet::Velocity => &self.velocity_groups,
         };
+        let bins: Vec<usize> = t.iter().map(|&tk| self.extents.bin(tk)).collect();
         for g in groups {
             let n = g.members.len();
             let mut vals = Vec::with_capacity(rows.len() * n);
-            for (r, &tk) in rows.iter().zip(t) {
-                for (k, m) in g.members.iter().enumerate() {
+            let slot = self.extents.slot(&g.entity, n);
+            for (r, &b) in rows.iter().zip(&bins) {
+                for (m, member) in g.members.iter().zip(slot.iter_mut()) {
                     let v = r[m.col] * m.scale;
-                    self.extents.add(&g.entity, n, k, tk, v);
+                    layout::widen(&mut member[b], v);
                     vals.push(v);
                 }
             }
