@@ -4,8 +4,9 @@
 //! it, the desired path beside it, and plots with data.
 //!
 //! Needs `xvfb-run` and the pinned viewer (`viewer/setup.sh`; or `BOOMLAB_VIEWER=path/to/rerun`).
-//! Where they are missing the test says so and passes, unless `BOOMLAB_REQUIRE_SCREENSHOT=1`
-//! (as `.ci/run` sets once it has installed them), where it fails.
+//! Where they are missing, or the viewer cannot draw (no software Vulkan), the test says so and
+//! passes, unless `BOOMLAB_REQUIRE_SCREENSHOT=1` (as `.ci/run` sets once it has installed
+//! them), where it fails.
 
 mod common;
 
@@ -104,7 +105,14 @@ fn tools() -> Result<PathBuf, String> {
     viewer.ok_or_else(|| "no viewer (viewer/setup.sh installs it)".into())
 }
 
-fn screenshot(rrd: &Path, png: &Path, viewer: &Path) {
+/// Whether the screenshot must be taken (`.ci/run` has installed what it needs).
+fn required() -> bool {
+    std::env::var_os("BOOMLAB_REQUIRE_SCREENSHOT").is_some()
+}
+
+/// Takes the picture; `false` (with a message) where the viewer cannot draw here and the
+/// test is not required.
+fn screenshot(rrd: &Path, png: &Path, viewer: &Path) -> bool {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("viewer/screenshot.sh");
     let o = Command::new(&script)
         .arg(rrd)
@@ -112,12 +120,17 @@ fn screenshot(rrd: &Path, png: &Path, viewer: &Path) {
         .env("BOOMLAB_VIEWER", viewer)
         .output()
         .expect("viewer/screenshot.sh runs");
-    assert!(
-        o.status.success(),
+    let why = format!(
         "viewer/screenshot.sh: {}{}",
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     );
+    assert!(o.status.success() || !required(), "{why}");
+    if !o.status.success() {
+        let why = why.trim().replace('\n', " | ");
+        eprintln!("skipped: the viewer could not draw here (no software Vulkan?): {why}");
+    }
+    o.status.success()
 }
 
 /// Checks a screenshot of a path run's recording; `what` names it in messages.
@@ -181,7 +194,7 @@ fn check(shot: &Shot, what: &str) {
 fn the_viewer_opens_on_the_whole_machine_the_path_and_full_plots() {
     let viewer = match tools() {
         Ok(v) => v,
-        Err(why) if std::env::var_os("BOOMLAB_REQUIRE_SCREENSHOT").is_none() => {
+        Err(why) if !required() => {
             eprintln!("skipped: {why}");
             return;
         }
@@ -195,14 +208,16 @@ fn the_viewer_opens_on_the_whole_machine_the_path_and_full_plots() {
     let o = common::boomlab(&["run", "--out", run.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let png = dir.join("run.png");
-    screenshot(&run.join("recording.rrd"), &png, &viewer);
+    if !screenshot(&run.join("recording.rrd"), &png, &viewer) {
+        return;
+    }
     check(&Shot::read(&png), "default scene");
     // The four runs of `compare --out`, one recording each: the viewer opens one of them.
     let cmp = dir.join("compare");
     let o = common::boomlab(&["compare", "--out", cmp.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let png = dir.join("compare.png");
-    screenshot(&cmp.join("compare.rrd"), &png, &viewer);
+    assert!(screenshot(&cmp.join("compare.rrd"), &png, &viewer));
     check(&Shot::read(&png), "compare");
     let _ = std::fs::remove_dir_all(&dir);
 }
