@@ -5,7 +5,7 @@
 //!
 //! Needs `xvfb-run` and the pinned viewer (`viewer/setup.sh`; or `BOOMLAB_VIEWER=path/to/rerun`).
 //! Where they are missing, or the viewer cannot draw (no software Vulkan), the test says so and
-//! passes, unless `BOOMLAB_REQUIRE_SCREENSHOT=1` (as `.ci/run` sets once it has installed
+//! passes, unless `BOOMLAB_REQUIRE_SCREENSHOT` is set and not `0` (as `.ci/run` sets once it has installed
 //! them), where it fails.
 
 mod common;
@@ -107,7 +107,7 @@ fn tools() -> Result<PathBuf, String> {
 
 /// Whether the screenshot must be taken (`.ci/run` has installed what it needs).
 fn required() -> bool {
-    std::env::var_os("BOOMLAB_REQUIRE_SCREENSHOT").is_some()
+    std::env::var("BOOMLAB_REQUIRE_SCREENSHOT").is_ok_and(|v| !v.is_empty() && v != "0")
 }
 
 /// Takes the picture; `false` (with a message) where the viewer cannot draw here and the
@@ -217,7 +217,9 @@ fn the_viewer_opens_on_the_whole_machine_the_path_and_full_plots() {
     let o = common::boomlab(&["compare", "--out", cmp.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let png = dir.join("compare.png");
-    assert!(screenshot(&cmp.join("compare.rrd"), &png, &viewer));
+    if !screenshot(&cmp.join("compare.rrd"), &png, &viewer) {
+        return;
+    }
     check(&Shot::read(&png), "compare");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -18,13 +18,34 @@ import sys
 import time
 
 
+# How long the picture may take to settle (s), after at most 60 s for the viewer to start; with
+# the viewer's stop, within screenshot.sh's 330 s.
+SETTLE_S = 200
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
 
 
+def stop(viewer: subprocess.Popen) -> None:
+    """Ends the viewer's process group: SIGTERM, then SIGKILL after 10 s."""
+    for sig, wait in ((signal.SIGTERM, 10), (signal.SIGKILL, 10)):
+        try:
+            os.killpg(viewer.pid, sig)
+        except OSError:
+            return
+        try:
+            viewer.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
 def main() -> int:
+    # A SIGTERM (the `timeout` in screenshot.sh) unwinds through `finally`, which ends the viewer.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     if len(sys.argv) != 4:
         print("usage: screenshot.py RERUN FILE.rrd OUT.png", file=sys.stderr)
         return 2
@@ -51,9 +72,12 @@ def main() -> int:
                 time.sleep(0.5)
         previous = None
         tmp = out + ".tmp.png"
-        deadline = time.monotonic() + 240
+        deadline = time.monotonic() + SETTLE_S
         while time.monotonic() < deadline:
             time.sleep(2)
+            if viewer.poll() is not None:
+                print(f"error: {rrd}: the viewer exited ({viewer.returncode})", file=sys.stderr)
+                return 1
             if os.path.exists(tmp):
                 os.remove(tmp)
             try:
@@ -74,14 +98,10 @@ def main() -> int:
                 os.replace(tmp, out)
                 return 0
             previous = picture
-        print(f"error: {rrd}: the viewer's picture did not settle in 240 s", file=sys.stderr)
+        print(f"error: {rrd}: the viewer's picture did not settle in {SETTLE_S} s", file=sys.stderr)
         return 1
     finally:
-        try:
-            os.killpg(viewer.pid, signal.SIGTERM)
-        except OSError:
-            pass
-        viewer.wait(timeout=30)
+        stop(viewer)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ rerun="${BOOMLAB_VIEWER:-$(command -v rerun || "$here/setup.sh")}"
 python="$(dirname "$rerun")/python"
 [ -x "$python" ] || python=python3
 rm -f "$out"
-timeout 300 xvfb-run -a -s "-screen 0 1920x1080x24" \
-    "$python" "$here/screenshot.py" "$rerun" "$file" "$out" >/dev/null
+xvfb-run -a -s "-screen 0 1920x1080x24" \
+    timeout 330 "$python" "$here/screenshot.py" "$rerun" "$file" "$out" >/dev/null || true
 [ -s "$out" ] || { echo "error: $out: the viewer wrote no screenshot" >&2; exit 1; }
 echo "wrote $out"

@@ -163,12 +163,7 @@ impl Scenery {
             .map(|j| Channel::Joint(j, Quantity::Q))
             .collect();
         let prismatic = (0..model.n_coords())
-            .map(|j| {
-                model
-                    .joints
-                    .get(j)
-                    .is_some_and(|jt| jt.kind == JointKind::Prismatic)
-            })
+            .map(|k| model.coord(k).kind == JointKind::Prismatic)
             .collect();
         let mut bounds = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         let q0 = sim.q().to_vec();

@@ -158,7 +158,10 @@ impl Streamer {
             rec.log_static(
                 "world/path/desired",
                 &rerun::LineStrips3D::new([path.clone()])
-                    .with_colors([rerun::Color::from_rgb(40, 160, 255)])
+                    .with_colors([{
+                        let [r, g, b] = palette::REFERENCE;
+                        rerun::Color::from_rgb(r, g, b)
+                    }])
                     .with_radii([0.008]),
             )
             .map_err(rr_err)?;
@@ -237,11 +240,6 @@ impl Streamer {
 
     /// Sends a block of telemetry rows and the sensor rows of the same ticks.
     fn send_block(&mut self, rows: &[Vec<f64>], sensor_rows: &[Vec<f64>]) -> Result<()> {
-        // A live viewer gets the blueprint with the first rows (after the sensor table's
-        // layout is known).
-        if self.live && !self.blueprint_sent {
-            self.send_blueprint()?;
-        }
         if !rows.is_empty() {
             let t: Vec<f64> = rows.iter().map(|r| r[self.t_col]).collect();
             self.send_groups(GroupSet::Telemetry, rows, &t)?;
@@ -257,6 +255,11 @@ impl Streamer {
         if !sensor_rows.is_empty() {
             let ts: Vec<f64> = sensor_rows.iter().map(|r| r[0]).collect();
             self.send_groups(GroupSet::Sensors, sensor_rows, &ts)?;
+        }
+        // A live viewer gets the blueprint with the first block (after the sensor table's
+        // layout is known), its legend corners from that block's data.
+        if self.live && !self.blueprint_sent {
+            self.send_blueprint()?;
         }
         Ok(())
     }
@@ -465,6 +468,7 @@ impl Streamer {
             // Each group the plot shows, with the members it shows.
             let shown: Vec<(&str, Vec<bool>)> = all
                 .iter()
+                .chain(&self.sensor_groups)
                 .filter(|g| p.covers(&g.entity))
                 .map(|g| {
                     let flags = p
@@ -479,7 +483,7 @@ impl Streamer {
             let mut parts: Vec<(&str, &[bool])> =
                 shown.iter().map(|(e, f)| (*e, f.as_slice())).collect();
             // The series from outside the run are kept under their plot's entity.
-            if !all.iter().any(|g| g.entity == p.entity) {
+            if shown.is_empty() {
                 parts.push((p.entity.as_str(), &[]));
             }
             extents.free_corner(&parts)
