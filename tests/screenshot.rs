@@ -203,23 +203,20 @@ fn the_viewer_opens_on_the_whole_machine_the_path_and_full_plots() {
     let dir = std::env::temp_dir().join(format!("boomlab_screenshot_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    // The default scene.
-    let run = dir.join("run");
-    let o = common::boomlab(&["run", "--out", run.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let png = dir.join("run.png");
-    if !screenshot(&run.join("recording.rrd"), &png, &viewer) {
-        return;
+    // The default scene, and the four runs of `compare --out`, one recording each (the viewer
+    // opens one of them).
+    for (what, command, file) in [
+        ("default scene", "run", "recording.rrd"),
+        ("compare", "compare", "compare.rrd"),
+    ] {
+        let out = dir.join(command);
+        let o = common::boomlab(&[command, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let png = dir.join(format!("{command}.png"));
+        if !screenshot(&out.join(file), &png, &viewer) {
+            return;
+        }
+        check(&Shot::read(&png), what);
     }
-    check(&Shot::read(&png), "default scene");
-    // The four runs of `compare --out`, one recording each: the viewer opens one of them.
-    let cmp = dir.join("compare");
-    let o = common::boomlab(&["compare", "--out", cmp.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let png = dir.join("compare.png");
-    if !screenshot(&cmp.join("compare.rrd"), &png, &viewer) {
-        return;
-    }
-    check(&Shot::read(&png), "compare");
     let _ = std::fs::remove_dir_all(&dir);
 }

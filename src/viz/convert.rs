@@ -35,6 +35,12 @@ pub fn color(rgba: Option<[f64; 4]>, fallback: [u8; 4]) -> rerun::Color {
     rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
 }
 
+/// An opaque colour of `viz::palette`.
+#[cfg(feature = "rerun")]
+pub fn rgb([r, g, b]: [u8; 3]) -> rerun::Color {
+    rerun::Color::from_rgb(r, g, b)
+}
+
 /// Pose of the frame whose z axis runs from `a` to `b`, at `a`.
 #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
 pub fn frame_along(a: &Vector3<f64>, b: &Vector3<f64>) -> (Vector3<f64>, UnitQuaternion<f64>) {

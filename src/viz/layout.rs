@@ -17,7 +17,7 @@ use rerun::blueprint::{
 use rerun::external::re_log_types::LogMsg;
 use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, PlotLegend};
 use rerun::external::re_sdk_types::blueprint::components::Corner2D;
-use rerun::{RecordingStream, RecordingStreamBuilder};
+use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SerializedComponentBatch};
 
 use super::convert::{rr_err, TIMELINE};
 use super::extra::ExtraPlots;
@@ -94,8 +94,8 @@ impl Extents {
                     continue;
                 }
                 for (b, mb) in bins.iter_mut().zip(m) {
-                    b[0] = b[0].min(mb[0]);
-                    b[1] = b[1].max(mb[1]);
+                    widen(b, mb[0]);
+                    widen(b, mb[1]);
                 }
             }
         }
@@ -103,7 +103,8 @@ impl Extents {
     }
 }
 
-/// Widens a bin's range to hold `v` (a value that is not finite is left out).
+/// Widens a bin's range to hold `v` (a value that is not finite, as an empty bin's bounds are,
+/// is left out).
 pub(super) fn widen(bin: &mut [f64; 2], v: f64) {
     if v.is_finite() {
         bin[0] = bin[0].min(v);
@@ -478,14 +479,14 @@ fn build(
     tree: &Node,
     eye: EyeControls3D,
     corner: &dyn Fn(&Plot) -> Corner2D,
-) -> (Blueprint, Vec<(String, PropertyArchetype)>) {
+) -> (Blueprint, Vec<Property>) {
     let mut props = Vec::new();
     let right = container(tree, corner, &mut props);
     let view: ContainerLike = Spatial3DView::new("machine").with_origin("/world").into();
     if let ContainerLike::View(v) = &view {
         props.push((
             format!("{}/EyeControls3D", v.blueprint_path()),
-            PropertyArchetype::Eye(eye),
+            eye.as_serialized_batches(),
         ));
     }
     let root = Horizontal::new([view, right]).with_column_shares([1.0, 1.1]);
@@ -503,16 +504,13 @@ fn build(
     (bp, props)
 }
 
-/// A view property to log at a view's property path.
-pub(super) enum PropertyArchetype {
-    Eye(EyeControls3D),
-    Legend(PlotLegend),
-}
+/// A view property: its path (`view/<id>/<archetype>`) and its components.
+type Property = (String, Vec<SerializedComponentBatch>);
 
 fn container(
     node: &Node,
     corner: &dyn Fn(&Plot) -> Corner2D,
-    props: &mut Vec<(String, PropertyArchetype)>,
+    props: &mut Vec<Property>,
 ) -> ContainerLike {
     match node {
         Node::Plot(p) => {
@@ -532,7 +530,9 @@ fn container(
             if let ContainerLike::View(v) = &view {
                 props.push((
                     format!("{}/PlotLegend", v.blueprint_path()),
-                    PropertyArchetype::Legend(PlotLegend::new().with_corner(corner(p))),
+                    PlotLegend::new()
+                        .with_corner(corner(p))
+                        .as_serialized_batches(),
                 ));
             }
             view
@@ -591,12 +591,9 @@ pub(super) fn send(
         .memory()
         .map_err(rr_err)?;
     px.set_time_sequence("blueprint", 0);
-    for (path, p) in &props {
-        match p {
-            PropertyArchetype::Eye(a) => px.log(path.as_str(), a),
-            PropertyArchetype::Legend(a) => px.log(path.as_str(), a),
-        }
-        .map_err(rr_err)?;
+    for (path, batches) in props {
+        px.log_serialized_batches(path, false, batches)
+            .map_err(rr_err)?;
     }
     px.flush_blocking().map_err(rr_err)?;
     blueprint.extend(

@@ -68,6 +68,14 @@ fn shape_radius(k: &ShapeKind) -> f64 {
     }
 }
 
+/// Grows the box `b` to hold the ball of radius `r` about `c`.
+fn grow(b: &mut ([f64; 3], [f64; 3]), c: [f64; 3], r: f64) {
+    for k in 0..3 {
+        b.0[k] = b.0[k].min(c[k] - r);
+        b.1[k] = b.1[k].max(c[k] + r);
+    }
+}
+
 /// The world box that holds every visual of the machine at pose `q`, grown into `b`.
 fn grow_by_pose(b: &mut ([f64; 3], [f64; 3]), model: &MachineModel, q: &[f64]) {
     let x_wb = model.body_poses(q);
@@ -79,11 +87,7 @@ fn grow_by_pose(b: &mut ([f64; 3], [f64; 3]), model: &MachineModel, q: &[f64]) {
             let c = (x * v.x_bs).translation.vector;
             // A box's half extents are rarely all along the world axes: the shape's bounding
             // sphere is a safe (if loose) hull.
-            let r = shape_radius(&v.kind);
-            for k in 0..3 {
-                b.0[k] = b.0[k].min(c[k] - r);
-                b.1[k] = b.1[k].max(c[k] + r);
-            }
+            grow(b, c.into(), shape_radius(&v.kind));
         }
     }
 }
@@ -178,10 +182,7 @@ impl Scenery {
             }
         }
         for p in path_w.iter().flatten() {
-            for k in 0..3 {
-                bounds.0[k] = bounds.0[k].min(p[k] as f64);
-                bounds.1[k] = bounds.1[k].max(p[k] as f64);
-            }
+            grow(&mut bounds, p.map(f64::from), 0.0);
         }
         if bounds.0[0] > bounds.1[0] {
             // No visuals and no path: a metre around the origin.

@@ -4,7 +4,7 @@
 use nalgebra::Point3;
 use rerun::{RecordingStream, TimeColumn};
 
-use super::convert::{color, frame_along, quat, rr_err, transform, v3, TIMELINE};
+use super::convert::{color, frame_along, quat, rgb, rr_err, transform, v3, TIMELINE};
 use super::layout::{self, Extents};
 use super::scenery::Scenery;
 use super::series::{group_series, palette, telemetry_series, Group, Member};
@@ -31,8 +31,8 @@ pub(super) struct Streamer {
     pub(super) traced_pieces: usize,
     pub(super) last_tip: Option<[f32; 3]>,
     pub(super) t_col: usize,
-    /// A live viewer watches: the blueprint goes out at the start (its legends where the
-    /// viewer puts them), not at the end with each legend in its plot's free corner.
+    /// A live viewer watches: the blueprint goes out after the first block of rows (its
+    /// legend corners from that block's data), not at the end of the run.
     pub(super) live: bool,
     pub(super) blueprint_sent: bool,
     /// Each plot's data extent over time, for its legend's corner.
@@ -158,10 +158,7 @@ impl Streamer {
             rec.log_static(
                 "world/path/desired",
                 &rerun::LineStrips3D::new([path.clone()])
-                    .with_colors([{
-                        let [r, g, b] = palette::REFERENCE;
-                        rerun::Color::from_rgb(r, g, b)
-                    }])
+                    .with_colors([rgb(palette::REFERENCE)])
                     .with_radii([0.008]),
             )
             .map_err(rr_err)?;
@@ -177,10 +174,7 @@ impl Streamer {
                     g.entity.as_str(),
                     &rerun::SeriesLines::new()
                         .with_names(g.members.iter().map(|m| m.label.clone()))
-                        .with_colors(g.members.iter().map(|m| {
-                            let [r, gr, b] = m.color;
-                            rerun::Color::from_rgb(r, gr, b)
-                        }))
+                        .with_colors(g.members.iter().map(|m| rgb(m.color)))
                         .with_visible_series(g.members.iter().map(|m| m.visible)),
                 )
                 .map_err(rr_err)?;
@@ -413,23 +407,13 @@ impl Streamer {
         let Some(extra) = self.extra.clone() else {
             return Ok(());
         };
-        // Each plot's members (the series under its entity), for its legend's corner.
-        let plot_of = |e: &str| {
-            e.rsplit_once('/')
-                .map_or(e.to_string(), |p| p.0.to_string())
-        };
-        let mut count = std::collections::BTreeMap::<String, usize>::new();
         for x in &extra.series {
-            *count.entry(plot_of(&x.entity)).or_default() += 1;
-        }
-        for x in &extra.series {
-            let [r, g, b] = x.color;
             self.rec
                 .log_static(
                     x.entity.as_str(),
                     &rerun::SeriesLines::new()
                         .with_names([x.label.clone()])
-                        .with_colors([rerun::Color::from_rgb(r, g, b)])
+                        .with_colors([rgb(x.color)])
                         .with_visible_series([x.visible]),
                 )
                 .map_err(rr_err)?;
@@ -442,17 +426,9 @@ impl Streamer {
                         .map_err(rr_err)?,
                 )
                 .map_err(rr_err)?;
-            let plot = plot_of(&x.entity);
-            let index = extra
-                .series
-                .iter()
-                .filter(|y| plot_of(&y.entity) == plot)
-                .position(|y| y.entity == x.entity)
-                .unwrap_or(0);
-            if x.visible {
-                for (&t, &v) in x.t.iter().zip(&x.values) {
-                    self.extents.add(&plot, count[&plot], index, t, v);
-                }
+            // Its range, for the legend's corner of the plot it is under (a group of one).
+            for (&t, &v) in x.t.iter().zip(&x.values) {
+                self.extents.add(&x.entity, 1, 0, t, v);
             }
         }
         Ok(())
@@ -464,8 +440,10 @@ impl Streamer {
         all.extend(self.velocity_groups.iter().cloned());
         let tree = layout::plan(&all, &self.sensor_groups, self.extra.as_deref());
         let extents = &self.extents;
+        let extra = self.extra.iter().flat_map(|x| &x.series);
         let corner = |p: &layout::Plot| {
-            // Each group the plot shows, with the members it shows.
+            // Each group the plot shows (and each series from outside the run, a group of
+            // one), with the members it shows.
             let shown: Vec<(&str, Vec<bool>)> = all
                 .iter()
                 .chain(&self.sensor_groups)
@@ -479,13 +457,15 @@ impl Streamer {
                         .unwrap_or_else(|| g.members.iter().map(|m| m.visible).collect());
                     (g.entity.as_str(), flags)
                 })
+                .chain(
+                    extra
+                        .clone()
+                        .filter(|x| p.covers(&x.entity))
+                        .map(|x| (x.entity.as_str(), vec![x.visible])),
+                )
                 .collect();
-            let mut parts: Vec<(&str, &[bool])> =
+            let parts: Vec<(&str, &[bool])> =
                 shown.iter().map(|(e, f)| (*e, f.as_slice())).collect();
-            // The series from outside the run are kept under their plot's entity.
-            if shown.is_empty() {
-                parts.push((p.entity.as_str(), &[]));
-            }
             extents.free_corner(&parts)
         };
         layout::send(&self.rec, &tree, layout::eye(&self.scenery), &corner)?;

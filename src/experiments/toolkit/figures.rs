@@ -285,91 +285,89 @@ fn run_color(controller: &str, feedback: &str) -> [u8; 3] {
 /// and each run's), Fig. 8 (each run's e_c), Figs. 9–10 (each run's valve commands). Entities
 /// under `compare/`, every control tick.
 pub fn overlay_plots(runs: &[FigureRun], joints: &[(usize, String)]) -> ExtraPlots {
-    let mut series = Vec::new();
-    let mut push = |entity: String, label: String, color: [u8; 3], t: &[f64], v: Vec<f64>| {
-        series.push(ExtraSeries {
+    let one =
+        |entity: String, label: String, color: [u8; 3], t: &[f64], values: Vec<f64>| ExtraSeries {
             entity,
             label,
             color,
             visible: true,
             t: t.to_vec(),
-            values: v,
-        })
-    };
+            values,
+        };
     let name = |c: &str, f: &str| format!("{} {}", ctrl_label(c), label(f));
     let key = |c: &str, f: &str| format!("{c}_{f}");
-    let find = |c: &str, f: &str| runs.iter().find(|r| r.0 == c && r.1 == f).map(|r| &r.2);
+    let times: Vec<Vec<f64>> = runs.iter().map(|r| r.2.series(Channel::Time)).collect();
+    let find = |c: &str, f: &str| {
+        runs.iter()
+            .zip(&times)
+            .find(|(r, _)| r.0 == c && r.1 == f)
+            .map(|(r, t)| (&r.2, t.as_slice()))
+    };
+    // One series per run under `plot`, labelled `label(run's name)`, its values `values(run,
+    // its times)`.
+    let each_run = |plot: &str,
+                    label: &dyn Fn(&str) -> String,
+                    values: &dyn Fn(&Recording, &[f64]) -> Vec<f64>| {
+        runs.iter()
+            .zip(&times)
+            .map(|((c, f, r), t)| {
+                let (entity, color) = (format!("{plot}/{}", key(c, f)), run_color(c, f));
+                one(entity, label(&name(c, f)), color, t, values(r, t))
+            })
+            .collect::<Vec<_>>()
+    };
     // Fig. 8.
-    for (c, f, r) in runs {
-        let t = r.series(Channel::Time);
-        push(
-            format!("compare/e_c/{}", key(c, f)),
-            format!("{} e_c (m)", name(c, f)),
-            run_color(c, f),
-            &t,
-            r.series(Channel::TrackingError),
-        );
-    }
+    let mut series = each_run("compare/e_c", &|n| format!("{n} e_c (m)"), &|r, _| {
+        r.series(Channel::TrackingError)
+    });
     // Fig. 7.
     for (axis, ch, ch_ref) in [
         ("x", Channel::TipX, Channel::TipXRef),
         ("y", Channel::TipY, Channel::TipYRef),
     ] {
-        if let Some((_, _, r)) = runs.first() {
-            let t = r.series(Channel::Time);
-            push(
-                format!("compare/tip_velocity/{axis}/desired"),
+        let plot = format!("compare/tip_velocity/{axis}");
+        if let (Some((_, _, r)), Some(t)) = (runs.first(), times.first()) {
+            series.push(one(
+                format!("{plot}/desired"),
                 format!("desired d{axis}/dt (m/s)"),
                 palette::REFERENCE,
-                &t,
-                rate(&t, &r.series(ch_ref)),
-            );
+                t,
+                rate(t, &r.series(ch_ref)),
+            ));
         }
-        for (c, f, r) in runs {
-            let t = r.series(Channel::Time);
-            push(
-                format!("compare/tip_velocity/{axis}/{}", key(c, f)),
-                format!("{} d{axis}/dt (m/s)", name(c, f)),
-                run_color(c, f),
-                &t,
-                rate(&t, &r.series(ch)),
-            );
-        }
+        series.extend(each_run(
+            &plot,
+            &|n| format!("{n} d{axis}/dt (m/s)"),
+            &|r, t| rate(t, &r.series(ch)),
+        ));
     }
     // Fig. 5 and Figs. 9–10, per joint.
     for (j, jn) in joints {
-        if let Some(r) = find("sfc", "mems") {
-            let t = r.series(Channel::Time);
-            push(
+        if let Some((r, t)) = find("sfc", "mems") {
+            series.push(one(
                 format!("compare/alpha/{jn}/true"),
                 format!("{jn} true α (rad/s²)"),
                 palette::TRUTH,
-                &t,
+                t,
                 r.series(Channel::Joint(*j, Quantity::Qdd)),
-            );
+            ));
         }
         for f in ["encoder", "mems"] {
-            if let Some(r) = find("sfc", f) {
-                let t = r.series(Channel::Time);
-                push(
+            if let Some((r, t)) = find("sfc", f) {
+                series.push(one(
                     format!("compare/alpha/{jn}/{}", key("sfc", f)),
                     format!("{jn} α̂ fed back, {} (rad/s²)", name("sfc", f)),
                     run_color("sfc", f),
-                    &t,
+                    t,
                     r.series(Channel::FedBack(*j, Quantity::Qdd)),
-                );
+                ));
             }
         }
-        for (c, f, r) in runs {
-            let t = r.series(Channel::Time);
-            push(
-                format!("compare/u/{jn}/{}", key(c, f)),
-                format!("{jn} u, {} (±1)", name(c, f)),
-                run_color(c, f),
-                &t,
-                r.series(Channel::Cylinder(*j, CylinderSignal::Command)),
-            );
-        }
+        series.extend(each_run(
+            &format!("compare/u/{jn}"),
+            &|n| format!("{jn} u, {n} (±1)"),
+            &|r, _| r.series(Channel::Cylinder(*j, CylinderSignal::Command)),
+        ));
     }
     let per_joint = |what: &str, dir: &str| -> Vec<(String, String)> {
         joints
