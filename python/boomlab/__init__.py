@@ -279,7 +279,8 @@ class Sim:
     ``summary.json``; ``record``: also ``recording.rrd`` there. ``controller``:
     ``"external"`` (default: the valves follow ``step``'s commands; the scene's ``[control]``
     only supplies :attr:`control`) or ``"builtin"`` (the scene's own controller runs, and
-    ``step``'s commands drive only the valves it leaves alone).
+    ``step``'s commands drive only the valves it leaves alone). ``sets``: overrides as
+    ``--set`` lines (``"hydraulics.supply_pressure_pa=15e6"``), applied before ``overrides``.
     """
 
     def __init__(
@@ -291,9 +292,10 @@ class Sim:
         out: Union[None, str, "os.PathLike[str]"] = None,
         record: bool = False,
         controller: str = "external",
+        sets: Sequence[str] = (),
     ) -> None:
         text, is_text = _scene_arg(scene)
-        sets = [f"{k}={_toml_value(v)}" for k, v in (overrides or {}).items()]
+        sets = [str(s) for s in sets] + [f"{k}={_toml_value(v)}" for k, v in (overrides or {}).items()]
         if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0 or seed >= 2**63):
             raise BoomlabError(f"seed: expected an integer in 0 … 2^63 − 1, got {seed!r}")
         self._core = _core.Sim(
@@ -307,6 +309,7 @@ class Sim:
         )
         self._layout = _Layout(self._core)
         self._n = len(self._core.command_names)
+        self._out = None if out is None else os.fspath(out)
 
     @classmethod
     def from_scene(
@@ -360,6 +363,11 @@ class Sim:
         self.close()
 
     # What the episode is.
+
+    @property
+    def out(self) -> Optional[str]:
+        """The folder the outputs go to (None without ``out``)."""
+        return self._out
 
     @property
     def time(self) -> float:

@@ -19,6 +19,8 @@ use boomlab::scene::{self, SceneSource};
 use boomlab::telemetry::NullSink;
 use boomlab::viz::RecordOptions;
 
+mod testing;
+
 pyo3::create_exception!(_core, BoomlabError, PyException);
 
 fn raise(e: boomlab::Error) -> PyErr {
@@ -552,6 +554,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Estimator>()?;
     m.add_class::<FeedbackFilter>()?;
     m.add_class::<JointController>()?;
+    testing::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

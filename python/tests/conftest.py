@@ -9,6 +9,8 @@ import sys
 
 import pytest
 
+pytest_plugins = ["pytester"]
+
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "examples" / "python"))
 
@@ -58,3 +60,17 @@ def short(duration_s: float) -> dict:
     squeezed into the duration."""
     start = min(1.0, duration_s / 2)
     return {"duration_s": duration_s, "path.start_s": start, "path.segment_s": (duration_s - start) / 4}
+
+
+def write_test(folder, name, controller, seeds=2, criteria=None):
+    """A test file of the default scene shortened to 2 s: a passing bound, a passing
+    assessment and a failing optional one (unless `criteria` are given)."""
+    sets = ", ".join(f'"{k}={v}"' for k, v in short(2.0).items())
+    text = f'[test]\nname = "{name}"\nseeds = {seeds}\nset = [{sets}]\n{controller}\n'
+    for c in criteria or ['name = "max e_c"\nsummary = "e_c_max_m"\nle = 1.0',
+                          'name = "e_c after the start"\nalways = "e_c"\nafter_s = 1.5\nle = 1.0',
+                          'name = "tight"\nrequired = false\nalways = "e_c"\nafter_s = 1.5\nle = 0.3']:
+        text += f"\n[[expect]]\n{c}\n"
+    p = pathlib.Path(folder) / f"{name}.toml"
+    p.write_text(text)
+    return p

@@ -117,12 +117,19 @@ pub(super) fn trim_zeros(s: &str) -> &str {
 }
 
 /// The first violation of a temporal assessment, if any: the sample that breaks it.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Violation {
     /// Time of the sample, s (on the signal's own clock).
+    #[serde(deserialize_with = "nan_if_null")]
     pub t_s: f64,
     /// The signal's value there, in its own unit (NaN when there was no sample to judge).
+    #[serde(deserialize_with = "nan_if_null")]
     pub value: f64,
+}
+
+/// A number that JSON wrote as null (serde_json writes NaN so) read back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::spec::{Expect, StepFigure, Subject, Temporal};
 use crate::error::{Error, Result};
@@ -60,7 +60,7 @@ impl Telemetry {
 }
 
 /// One criterion on one run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CaseResult {
     /// Whether the run meets the criterion.
     pub pass: bool,

@@ -4,7 +4,7 @@
 //! after another, each into the folder and record a sweep's case would have, so that judging
 //! reads them alike.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -15,6 +15,28 @@ use crate::experiments::run::{run_scene, Announce, ExternalController, RunOption
 use crate::experiments::toolkit::lockstep::{protocol::Format, Address};
 use crate::study::sweep::results::{case_dir, open_folder, write_record, CaseRecord};
 use crate::study::sweep::Sweep;
+
+/// One run of a test whose controller is a Python callable: the test's scene (None: the
+/// embedded default), its overrides and the run's seed, into `out`; `python` the callable as
+/// the file names it, `test_dir` the test file's folder.
+pub struct DrivenCase {
+    /// The scene file (absolute), or None for the embedded default.
+    pub scene: Option<PathBuf>,
+    /// The test's `set` overrides.
+    pub sets: Vec<String>,
+    /// The run's scene seed.
+    pub seed: u64,
+    /// Where the run writes its outputs.
+    pub out: PathBuf,
+    /// `module:function` or `file.py:function`.
+    pub python: String,
+    /// The test file's folder.
+    pub test_dir: PathBuf,
+}
+
+/// What runs a [`DrivenCase`] (the Python package's plugin): the run's `summary.json` (None
+/// when it wrote none) and why the run failed, if it did.
+pub type Driver<'a> = &'a mut dyn FnMut(&DrivenCase) -> (Option<serde_json::Value>, Option<String>);
 
 /// Runs every case of `sweep` (the test's seeds) with the command in `c` as the controller.
 pub fn run_cases(test: &Test, sweep: &Sweep, runs_dir: &Path, c: &ControllerSpec) -> Result<()> {
@@ -100,22 +122,79 @@ pub fn run_cases(test: &Test, sweep: &Sweep, runs_dir: &Path, c: &ControllerSpec
                 serde_json::Value::Null,
             ),
         };
-        write_record(
+        record(runs_dir, sweep, id, wall_s, status, error, result)?;
+    }
+    Ok(())
+}
+
+/// Writes a case's record as the sweep engine would, so that judging reads it alike.
+fn record(
+    runs_dir: &Path,
+    sweep: &Sweep,
+    id: usize,
+    wall_s: f64,
+    status: &str,
+    error: Option<String>,
+    result: serde_json::Value,
+) -> Result<()> {
+    let case = sweep.case(id);
+    write_record(
+        runs_dir,
+        &CaseRecord {
+            fingerprint: sweep.fingerprint.clone(),
+            id,
+            point: case.point,
+            seed: case.seed,
+            parameters: Vec::new(),
+            status: status.into(),
+            error,
+            wall_s,
+            sim_s: result["wall_time_s"].as_f64(),
+            metrics: Vec::new(),
+            result,
+        },
+    )
+}
+
+/// Runs every case of `sweep` with `driver` (a Python callable driving the package's `Sim`).
+pub fn run_driven(
+    test: &Test,
+    sweep: &Sweep,
+    runs_dir: &Path,
+    python: &str,
+    driver: Driver,
+) -> Result<()> {
+    open_folder(runs_dir, sweep, None)?;
+    let test_dir = test.path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    for id in sweep.ids(None) {
+        let out = case_dir(runs_dir, id);
+        std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+        let case = DrivenCase {
+            scene: test.scene_path(),
+            sets: sweep.file.sweep.set.clone(),
+            seed: sweep.case(id).seed,
+            out,
+            python: python.to_string(),
+            test_dir: test_dir.clone(),
+        };
+        let start = Instant::now();
+        let (summary, error) = driver(&case);
+        let wall_s = start.elapsed().as_secs_f64();
+        let error = match (&summary, error) {
+            (None, None) => Some("the run wrote no summary.json".to_string()),
+            (_, e) => e,
+        };
+        let status = if error.is_none() { "ok" } else { "failed" };
+        record(
             runs_dir,
-            &CaseRecord {
-                fingerprint: sweep.fingerprint.clone(),
-                id,
-                point: case.point,
-                seed: case.seed,
-                parameters: Vec::new(),
-                status: status.into(),
-                error,
-                wall_s,
-                sim_s: result["wall_time_s"].as_f64(),
-                metrics: Vec::new(),
-                result,
-            },
+            sweep,
+            id,
+            wall_s,
+            status,
+            error,
+            summary.unwrap_or(serde_json::Value::Null),
         )?;
+        crate::sim::check_stop()?;
     }
     Ok(())
 }

@@ -23,7 +23,11 @@ pub fn table(reports: &[TestReport]) -> String {
                 v.criterion.clone(),
                 v.expected.clone(),
                 v.actual.clone(),
-                verdict_word(v.pass, v.required).into(),
+                if r.skipped.is_some() {
+                    "SKIP".into()
+                } else {
+                    verdict_word(v.pass, v.required).into()
+                },
             ]);
         }
     }
@@ -65,7 +69,8 @@ fn xml(s: &str) -> String {
 /// JUnit XML: one `<testsuite>` per test file (`name` the test, `file` its path), one
 /// `<testcase>` per criterion (`classname` the test file), a failed required criterion a
 /// `<failure message="…">` naming what it asked and what the runs gave, its failing seeds in the
-/// body; a failed optional one passes with the warning in `<system-out>`.
+/// body; a failed optional one passes with the warning in `<system-out>`; a test not run has
+/// each criterion `<skipped message="…">`.
 pub fn junit(reports: &[TestReport]) -> String {
     let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let failures: usize = reports
@@ -73,7 +78,8 @@ pub fn junit(reports: &[TestReport]) -> String {
         .map(|r| r.verdicts.iter().filter(|v| !v.pass && v.required).count())
         .sum();
     let tests: usize = reports.iter().map(|r| r.verdicts.len()).sum();
-    let time: f64 = reports.iter().map(TestReport::wall_s).sum();
+    let skips = |r: &TestReport| r.skipped.as_ref().map_or(0, |_| r.verdicts.len());
+    let time: f64 = reports.iter().fold(0.0, |a, r| a + r.wall_s());
     let _ = writeln!(
         s,
         "<testsuites name=\"boomlab test\" tests=\"{tests}\" failures=\"{failures}\" errors=\"0\" time=\"{time:.3}\">"
@@ -83,9 +89,10 @@ pub fn junit(reports: &[TestReport]) -> String {
         let file = xml(&r.file.display().to_string());
         let _ = writeln!(
             s,
-            "  <testsuite name=\"{}\" file=\"{file}\" tests=\"{}\" failures=\"{f}\" errors=\"0\" skipped=\"0\" time=\"{:.3}\">",
+            "  <testsuite name=\"{}\" file=\"{file}\" tests=\"{}\" failures=\"{f}\" errors=\"0\" skipped=\"{}\" time=\"{:.3}\">",
             xml(&r.name),
             r.verdicts.len(),
+            skips(r),
             r.wall_s()
         );
         let per = if r.verdicts.is_empty() {
@@ -99,6 +106,14 @@ pub fn junit(reports: &[TestReport]) -> String {
                 "    <testcase classname=\"{file}\" name=\"{}\" time=\"{per:.3}\"",
                 xml(&v.criterion)
             );
+            if let Some(why) = &r.skipped {
+                let _ = writeln!(
+                    s,
+                    ">\n      <skipped message=\"{}\"/>\n    </testcase>",
+                    xml(why)
+                );
+                continue;
+            }
             if v.pass {
                 s.push_str("/>\n");
                 continue;
@@ -149,6 +164,7 @@ pub fn json(reports: &[TestReport]) -> serde_json::Value {
             "name": r.name,
             "file": r.file,
             "passed": r.passed(),
+            "skipped": r.skipped,
             "runs": r.runs,
             "reproduce": r.reproduce,
             "recordings": r.recordings.iter().map(|(s, p)| serde_json::json!({"seed": s, "rrd": p})).collect::<Vec<_>>(),

@@ -7,6 +7,7 @@ use std::sync::atomic::AtomicBool;
 use serde::Serialize;
 
 use super::evaluate::{judge_case, label, over_seeds, CaseResult, Telemetry, Verdict};
+use super::external::Driver;
 use super::spec::{read, Subject, Test};
 use crate::error::{Error, Result};
 use crate::study::sweep::exec::{self, Keep, RunOptions};
@@ -55,6 +56,8 @@ pub struct TestReport {
     /// For each seed a criterion failed on (built-in controllers), its run again with a Rerun
     /// recording that marks each violation on `events` at its time.
     pub recordings: Vec<(u64, PathBuf)>,
+    /// Why the test did not run, when it did not (a Python controller outside Python).
+    pub skipped: Option<String>,
 }
 
 impl TestReport {
@@ -63,9 +66,10 @@ impl TestReport {
         self.verdicts.iter().all(|v| v.pass || !v.required)
     }
 
-    /// The runs' wall time in all (s).
+    /// The runs' wall time in all (s; +0 without runs: an empty `sum` of floats is −0, which
+    /// JUnit's time pattern refuses).
     pub fn wall_s(&self) -> f64 {
-        self.runs.iter().map(|r| r.wall_s).sum()
+        self.runs.iter().fold(0.0, |a, r| a + r.wall_s.max(0.0))
     }
 }
 
@@ -108,9 +112,7 @@ fn sweep_text(test: &Test, seeds: usize) -> String {
     let mut s = toml::Table::new();
     s.insert("name".into(), toml::Value::String(test.name.clone()));
     s.insert("experiment".into(), toml::Value::String("run".into()));
-    if let Some(scene) = &t.scene {
-        let dir = test.path.parent().unwrap_or(Path::new("."));
-        let p = std::path::absolute(dir.join(scene)).unwrap_or_else(|_| dir.join(scene));
+    if let Some(p) = test.scene_path() {
         s.insert(
             "scene".into(),
             toml::Value::String(p.to_string_lossy().into()),
@@ -139,9 +141,33 @@ fn sweep_text(test: &Test, seeds: usize) -> String {
     )
 }
 
-/// Runs one test file's cases into `opts.out/<name>/` and judges them.
+/// Runs one test file's cases into `opts.out/<name>/` and judges them. A test whose controller
+/// is a Python callable is skipped (it runs through [`run_test_driven`] with a [`Driver`]).
 pub fn run_test(path: &Path, opts: &TestOptions, stop: &AtomicBool) -> Result<TestReport> {
+    run_test_driven(path, opts, stop, None)
+}
+
+/// [`run_test`], with `driver` running the cases of a test whose controller is a Python
+/// callable.
+pub fn run_test_driven(
+    path: &Path,
+    opts: &TestOptions,
+    stop: &AtomicBool,
+    driver: Option<Driver>,
+) -> Result<TestReport> {
     let test = read(path)?;
+    let python = test
+        .file
+        .test
+        .controller
+        .as_ref()
+        .and_then(|c| c.python.clone());
+    if python.is_some() && driver.is_none() {
+        return Ok(skipped(
+            &test,
+            "its controller is a Python callable: run it with pytest (the boomlab plugin) or boomlab.testing.run_test",
+        ));
+    }
     let seeds = opts.seeds.unwrap_or(test.file.test.seeds);
     let dir = opts.out.join(&test.name);
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
@@ -164,11 +190,14 @@ pub fn run_test(path: &Path, opts: &TestOptions, stop: &AtomicBool) -> Result<Te
         keep: Keep::Telemetry,
         shard: None,
     };
-    match &test.file.test.controller {
-        None => {
+    match (&test.file.test.controller, python, driver) {
+        (None, _, _) => {
             exec::run(&sweep, &run_opts, stop, &|_| {})?;
         }
-        Some(c) => super::external::run_cases(&test, &sweep, &runs_dir, c)?,
+        (Some(_), Some(python), Some(driver)) => {
+            super::external::run_driven(&test, &sweep, &runs_dir, &python, driver)?
+        }
+        (Some(c), _, _) => super::external::run_cases(&test, &sweep, &runs_dir, c)?,
     }
     crate::sim::check_stop()?;
     let test_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -301,7 +330,36 @@ pub fn run_test(path: &Path, opts: &TestOptions, stop: &AtomicBool) -> Result<Te
         runs,
         reproduce,
         recordings,
+        skipped: None,
     })
+}
+
+/// A test not run, each criterion listed as skipped with the reason.
+fn skipped(test: &Test, why: &str) -> TestReport {
+    let verdicts = test
+        .file
+        .expect
+        .iter()
+        .zip(&test.subjects)
+        .map(|(e, sub)| Verdict {
+            criterion: e.name.clone(),
+            required: e.required,
+            expected: label(sub),
+            actual: format!("skipped: {why}"),
+            pass: true,
+            failing_seeds: Vec::new(),
+            violation: None,
+        })
+        .collect();
+    TestReport {
+        name: test.name.clone(),
+        file: test.path.clone(),
+        verdicts,
+        runs: Vec::new(),
+        reproduce: String::new(),
+        recordings: Vec::new(),
+        skipped: Some(why.to_string()),
+    }
 }
 
 /// Per failing seed, the markers of the criteria it failed: `(seed, [(t_s, text)])`; a

@@ -51,16 +51,25 @@ pub struct TestTable {
     pub controller: Option<ControllerSpec>,
 }
 
-/// An outside controller under test: `boomlab test` starts `command` for each run, in the test
-/// file's folder, with `{address}` in its arguments (and the environment variable
-/// `BOOMLAB_ADDRESS`) set to the address the run listens on (`tcp://127.0.0.1:PORT`); the run
-/// drives its valves from the command's frames (the lockstep socket, as `boomlab run
-/// --controller`). Its output goes to `controller.log` in the run's folder.
+/// The user's own controller under test, one of two kinds. `command`: `boomlab test` starts it
+/// for each run, in the test file's folder, with `{address}` in its arguments (and the
+/// environment variable `BOOMLAB_ADDRESS`) set to the address the run listens on
+/// (`tcp://127.0.0.1:PORT`); the run drives its valves from the command's frames (the lockstep
+/// socket, as `boomlab run --controller`), and the command's output goes to `controller.log` in
+/// the run's folder. `python`: a Python callable that drives the Python package's `Sim`, run by
+/// the pytest plugin (or `boomlab.testing.run_test`); `boomlab test` skips such a test.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
     /// The program and its arguments, e.g. `["python3", "my_controller.py", "{address}"]`.
+    #[serde(default)]
     pub command: Vec<String>,
+    /// A Python callable, `module:function` (the module importable from the test file's folder)
+    /// or `path/to/file.py:function` (relative to the test file). It is called with each run's
+    /// `boomlab.Sim` and either returns the per-tick controller (`observation -> commands`),
+    /// which then runs the episode, or drives the `Sim` to its end itself and returns None.
+    #[serde(default)]
+    pub python: Option<String>,
     /// The socket's frames: `binary` (default) or `json`.
     #[serde(default)]
     pub format: FrameFormat,
@@ -367,6 +376,15 @@ pub struct Test {
     pub subjects: Vec<Subject>,
 }
 
+impl Test {
+    /// The test's scene file, absolute (None: the embedded default).
+    pub fn scene_path(&self) -> Option<PathBuf> {
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        let scene = self.file.test.scene.as_ref()?;
+        Some(std::path::absolute(dir.join(scene)).unwrap_or_else(|_| dir.join(scene)))
+    }
+}
+
 /// Whether a TOML file is a test file (it has a `[test]` table).
 pub fn is_test_file(path: &Path) -> bool {
     path.extension().is_some_and(|e| e == "toml")
@@ -397,10 +415,26 @@ pub fn read(path: &Path) -> Result<Test> {
         return Err(bad("field `test.seeds`: must be at least 1".into()));
     }
     if let Some(c) = &t.controller {
-        if c.command.is_empty() || c.command[0].is_empty() {
-            return Err(bad(
-                "field `test.controller.command`: name the program to start".into(),
-            ));
+        match (&c.python, c.command.is_empty()) {
+            (Some(_), false) => {
+                return Err(bad(
+                    "field `test.controller.python`: give command or python, not both".into(),
+                ))
+            }
+            (Some(p), true) => {
+                let (module, function) = p.rsplit_once(':').unwrap_or(("", ""));
+                if module.is_empty() || function.is_empty() {
+                    return Err(bad(format!(
+                        "field `test.controller.python`: {p:?} is not `module:function` or `file.py:function`"
+                    )));
+                }
+            }
+            (None, _) if c.command.is_empty() || c.command[0].is_empty() => {
+                return Err(bad(
+                    "field `test.controller.command`: name the program to start (or give python = \"module:function\")".into(),
+                ))
+            }
+            (None, _) => {}
         }
         if !(c.exit_timeout_s > 0.0 && c.exit_timeout_s.is_finite()) {
             return Err(bad(
@@ -416,122 +450,7 @@ pub fn read(path: &Path) -> Result<Test> {
     let mut subjects = Vec::new();
     for (i, e) in file.expect.iter().enumerate() {
         let at = |f: &str| format!("field `expect[{i}].{f}` (`{}`)", e.name);
-        let s = e
-            .subject()
-            .map_err(|m| bad(format!("{}: {m}", at("summary"))))?;
-        let b = e.bound();
-        if let Subject::Tube(tb) = &s {
-            if !b.is_empty() {
-                return Err(bad(format!(
-                    "{}: a tube takes atol, rtol and time_tol_s, not le, ge or within",
-                    at("le")
-                )));
-            }
-            let ok = |v: f64| v.is_finite() && v >= 0.0;
-            if tb.channels.is_empty() {
-                return Err(bad(format!(
-                    "{}: name at least one channel",
-                    at("tube.channels")
-                )));
-            }
-            if !(ok(tb.atol) && ok(tb.rtol) && ok(tb.time_tol_s)) || tb.atol + tb.rtol == 0.0 {
-                return Err(bad(format!(
-                    "{}: atol, rtol and time_tol_s must be ≥ 0, and atol or rtol > 0",
-                    at("tube")
-                )));
-            }
-            if tb.decimate == 0 {
-                return Err(bad(format!("{}: must be at least 1", at("tube.decimate"))));
-            }
-        } else if b.is_empty() {
-            return Err(bad(format!("{}: give le, ge or within", at("le"))));
-        }
-        if let Some([lo, hi]) = e.within {
-            if !(lo <= hi) {
-                return Err(bad(format!("{}: [{lo}, {hi}] is empty", at("within"))));
-            }
-        }
-        for (f, v) in [("le", e.le), ("ge", e.ge)] {
-            if v.is_some_and(|v| !v.is_finite()) {
-                return Err(bad(format!("{}: must be finite", at(f))));
-            }
-        }
-        if !(e.after_s >= 0.0 && e.after_s.is_finite()) {
-            return Err(bad(format!("{}: must be ≥ 0", at("after_s"))));
-        }
-        if e.until_s.is_some_and(|u| !(u > e.after_s)) {
-            return Err(bad(format!("{}: must be after after_s", at("until_s"))));
-        }
-        match &s {
-            Subject::Temporal {
-                kind: Temporal::Stays,
-                ..
-            } => {
-                if !e.hold_s.is_some_and(|h| h > 0.0 && h.is_finite()) {
-                    return Err(bad(format!("{}: `stays` needs hold_s > 0", at("hold_s"))));
-                }
-            }
-            _ if e.hold_s.is_some() => {
-                return Err(bad(format!("{}: only `stays` takes hold_s", at("hold_s"))));
-            }
-            _ => {}
-        }
-        if let Subject::Step(st) = &s {
-            if !(st.t1_s > st.t0_s && st.t0_s >= 0.0) {
-                return Err(bad(format!("{}: needs 0 ≤ t0_s < t1_s", at("step"))));
-            }
-            if !(st.band > 0.0 && st.band < 1.0) {
-                return Err(bad(format!("{}: band must be in (0, 1)", at("step.band"))));
-            }
-            if st.figure == StepFigure::SteadyStateError && st.reference.is_none() {
-                return Err(bad(format!(
-                    "{}: steady_state_error needs a reference channel",
-                    at("step.reference")
-                )));
-            }
-        }
-        if let Subject::Trigger(tr) = &s {
-            if !(tr.moved > 0.0 && tr.within_s > 0.0) {
-                return Err(bad(format!(
-                    "{}: needs moved > 0 and within_s > 0",
-                    at("trigger")
-                )));
-            }
-        }
-        let o = &e.over_seeds;
-        if o.pass_rate.is_some() && o.quantile.is_some() {
-            return Err(bad(format!(
-                "{}: give pass_rate or quantile, not both",
-                at("over_seeds")
-            )));
-        }
-        if o.pass_rate.is_some_and(|p| !(0.0..=1.0).contains(&p)) {
-            return Err(bad(format!(
-                "{}: must be in [0, 1]",
-                at("over_seeds.pass_rate")
-            )));
-        }
-        if o.confidence.is_some_and(|c| !(c > 0.0 && c < 1.0)) {
-            return Err(bad(format!(
-                "{}: must be in (0, 1)",
-                at("over_seeds.confidence")
-            )));
-        }
-        if let Some(q) = o.quantile {
-            if !(0.0..=1.0).contains(&q) {
-                return Err(bad(format!(
-                    "{}: must be in [0, 1]",
-                    at("over_seeds.quantile")
-                )));
-            }
-            if !matches!(s, Subject::Summary(_) | Subject::Step(_)) {
-                return Err(bad(format!(
-                    "{}: a quantile needs a value per seed (summary or step)",
-                    at("over_seeds.quantile")
-                )));
-            }
-        }
-        subjects.push(s);
+        subjects.push(check_expect(e, &at).map_err(bad)?);
     }
     let name = if t.name.is_empty() {
         path.file_stem()
@@ -546,6 +465,122 @@ pub fn read(path: &Path) -> Result<Test> {
         file,
         subjects,
     })
+}
+
+/// Checks one criterion and gives its subject; `at(field)` names a field in the message (as
+/// `field `expect[0].le` (`max e_c`)`).
+pub fn check_expect(
+    e: &Expect,
+    at: &dyn Fn(&str) -> String,
+) -> std::result::Result<Subject, String> {
+    let s = e.subject().map_err(|m| format!("{}: {m}", at("summary")))?;
+    let b = e.bound();
+    if let Subject::Tube(tb) = &s {
+        if !b.is_empty() {
+            return Err(format!(
+                "{}: a tube takes atol, rtol and time_tol_s, not le, ge or within",
+                at("le")
+            ));
+        }
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if tb.channels.is_empty() {
+            return Err(format!(
+                "{}: name at least one channel",
+                at("tube.channels")
+            ));
+        }
+        if !(ok(tb.atol) && ok(tb.rtol) && ok(tb.time_tol_s)) || tb.atol + tb.rtol == 0.0 {
+            return Err(format!(
+                "{}: atol, rtol and time_tol_s must be ≥ 0, and atol or rtol > 0",
+                at("tube")
+            ));
+        }
+        if tb.decimate == 0 {
+            return Err(format!("{}: must be at least 1", at("tube.decimate")));
+        }
+    } else if b.is_empty() {
+        return Err(format!("{}: give le, ge or within", at("le")));
+    }
+    if let Some([lo, hi]) = e.within {
+        if !(lo <= hi) {
+            return Err(format!("{}: [{lo}, {hi}] is empty", at("within")));
+        }
+    }
+    for (f, v) in [("le", e.le), ("ge", e.ge)] {
+        if v.is_some_and(|v| !v.is_finite()) {
+            return Err(format!("{}: must be finite", at(f)));
+        }
+    }
+    if !(e.after_s >= 0.0 && e.after_s.is_finite()) {
+        return Err(format!("{}: must be ≥ 0", at("after_s")));
+    }
+    if e.until_s.is_some_and(|u| !(u > e.after_s)) {
+        return Err(format!("{}: must be after after_s", at("until_s")));
+    }
+    match &s {
+        Subject::Temporal {
+            kind: Temporal::Stays,
+            ..
+        } => {
+            if !e.hold_s.is_some_and(|h| h > 0.0 && h.is_finite()) {
+                return Err(format!("{}: `stays` needs hold_s > 0", at("hold_s")));
+            }
+        }
+        _ if e.hold_s.is_some() => {
+            return Err(format!("{}: only `stays` takes hold_s", at("hold_s")));
+        }
+        _ => {}
+    }
+    if let Subject::Step(st) = &s {
+        if !(st.t1_s > st.t0_s && st.t0_s >= 0.0) {
+            return Err(format!("{}: needs 0 ≤ t0_s < t1_s", at("step")));
+        }
+        if !(st.band > 0.0 && st.band < 1.0) {
+            return Err(format!("{}: band must be in (0, 1)", at("step.band")));
+        }
+        if st.figure == StepFigure::SteadyStateError && st.reference.is_none() {
+            return Err(format!(
+                "{}: steady_state_error needs a reference channel",
+                at("step.reference")
+            ));
+        }
+    }
+    if let Subject::Trigger(tr) = &s {
+        if !(tr.moved > 0.0 && tr.within_s > 0.0) {
+            return Err(format!(
+                "{}: needs moved > 0 and within_s > 0",
+                at("trigger")
+            ));
+        }
+    }
+    let o = &e.over_seeds;
+    if o.pass_rate.is_some() && o.quantile.is_some() {
+        return Err(format!(
+            "{}: give pass_rate or quantile, not both",
+            at("over_seeds")
+        ));
+    }
+    if o.pass_rate.is_some_and(|p| !(0.0..=1.0).contains(&p)) {
+        return Err(format!("{}: must be in [0, 1]", at("over_seeds.pass_rate")));
+    }
+    if o.confidence.is_some_and(|c| !(c > 0.0 && c < 1.0)) {
+        return Err(format!(
+            "{}: must be in (0, 1)",
+            at("over_seeds.confidence")
+        ));
+    }
+    if let Some(q) = o.quantile {
+        if !(0.0..=1.0).contains(&q) {
+            return Err(format!("{}: must be in [0, 1]", at("over_seeds.quantile")));
+        }
+        if !matches!(s, Subject::Summary(_) | Subject::Step(_)) {
+            return Err(format!(
+                "{}: a quantile needs a value per seed (summary or step)",
+                at("over_seeds.quantile")
+            ));
+        }
+    }
+    Ok(s)
 }
 
 /// The test file's JSON Schema (draft 7).
