@@ -197,6 +197,14 @@ fn bad_test_files_are_refused_naming_the_field() {
             "[[expect]]\nname = \"x\"\nsummary = \"a\"\nle = 1\nover_seeds = { pass_rate = 2.0 }\n",
             "over_seeds.pass_rate",
         ),
+        (
+            "[test.controller]\npython = \"m:f\"\ncommand = [\"a\"]\n[[expect]]\nname = \"x\"\nsummary = \"a\"\nle = 1\n",
+            "test.controller.python`: give command or python, not both",
+        ),
+        (
+            "[test.controller]\npython = \"no_function\"\n[[expect]]\nname = \"x\"\nsummary = \"a\"\nle = 1\n",
+            "is not `module:function`",
+        ),
     ];
     for (i, (body, want)) in cases.iter().enumerate() {
         let f = test_file(&d, &format!("bad{i}"), body);
