@@ -311,6 +311,11 @@ fn the_files_the_guide_names_exist() {
         for raw in text.split(|c: char| c.is_whitespace() || "`()[]<>\"',;|".contains(c)) {
             let w = raw.trim_end_matches(['.', ':']);
             let w = w.trim_start_matches("../").trim_start_matches("../");
+            // `file.py:function` names a file and a callable in it.
+            let w = match w.split_once(".py:") {
+                Some((file, _)) => &w[..file.len() + 3],
+                None => w,
+            };
             if !roots.iter().any(|r| w.starts_with(r))
                 || w.contains(['*', '{', '}', '$'])
                 || w.contains("<")
