@@ -14,10 +14,8 @@ use pyo3::types::PyBytes;
 
 use boomlab::control::joint::Controller;
 use boomlab::estimation::{EstimatorKind, JointEstimate};
-use boomlab::experiments::toolkit::outputs::RunOutputs;
+use boomlab::experiments::toolkit::episode::Episode;
 use boomlab::scene::{self, SceneSource};
-use boomlab::telemetry::NullSink;
-use boomlab::viz::RecordOptions;
 
 mod testing;
 
@@ -39,93 +37,15 @@ fn f64_bytes<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyBytes> {
     PyBytes::new(py, &b)
 }
 
-/// How a finished episode ended.
-struct Finished {
-    summary_json: String,
-    error: Option<String>,
-    write_errors: Vec<String>,
-}
-
-/// One simulation, stepped from Python.
+/// One simulation, stepped from Python: an [`Episode`] of boomlab's, with its outputs.
 #[pyclass(unsendable, module = "boomlab._core")]
 struct Sim {
-    sim: boomlab::sim::Sim,
-    /// Whether the scene's own controller slot runs (`controller="builtin"`); otherwise it
-    /// was detached and the valves follow `step`'s commands.
-    builtin: bool,
-    out: Option<PathBuf>,
-    record: bool,
-    outputs: Option<RunOutputs>,
-    obs: Vec<f64>,
-    tick: usize,
-    ticks: usize,
-    /// The error that ended the episode, if one did.
-    error: Option<String>,
-    /// Whether `close` ended the episode.
-    closed: bool,
-    finished: Option<Finished>,
-}
-
-impl Drop for Sim {
-    /// A simulation dropped mid-episode finishes its outputs (status "ok" up to there), so
-    /// that a script that stops early still leaves a summary and a valid recording.
-    fn drop(&mut self) {
-        if self.outputs.is_some() {
-            self.end(Ok(()));
-        }
-    }
+    ep: Episode,
 }
 
 impl Sim {
-    /// Opens the episode's outputs (if any) and senses its first tick.
-    fn start(&mut self) -> PyResult<()> {
-        self.tick = 0;
-        self.ticks = self.sim.total_ticks();
-        self.error = None;
-        self.closed = false;
-        self.finished = None;
-        if !self.builtin {
-            self.sim.detach_controller();
-        }
-        if let Some(dir) = &self.out {
-            std::fs::create_dir_all(dir).map_err(|e| raise(boomlab::Error::io(dir, e)))?;
-            let record = RecordOptions {
-                save: self.record.then(|| boomlab::viz::default_rrd_path(dir)),
-                ..Default::default()
-            };
-            let mut outputs = RunOutputs::open(&self.sim, dir.clone(), &record);
-            let began = self.sim.begin(&mut outputs);
-            self.outputs = Some(outputs);
-            if let Err(e) = began {
-                self.end(Err(e));
-            }
-        }
-        self.sim.sense();
-        self.sim.observe_into(&mut self.obs);
-        Ok(())
-    }
-
-    /// Ends the episode: the outputs finished with `result`.
-    fn end(&mut self, result: boomlab::Result<()>) {
-        if let Err(e) = &result {
-            self.error = Some(e.to_string());
-        }
-        if let Some(o) = self.outputs.take() {
-            let outcome = o.finish(&self.sim, result);
-            self.finished = Some(Finished {
-                summary_json: serde_json::to_string(&outcome.summary).unwrap_or_default(),
-                error: outcome.error.map(|e| e.to_string()),
-                write_errors: outcome
-                    .write_errors
-                    .into_iter()
-                    .chain(outcome.sink_errors)
-                    .collect(),
-            });
-        }
-    }
-
-    fn is_done(&self) -> bool {
-        self.error.is_some() || self.closed || self.tick >= self.ticks
+    fn sim(&self) -> &boomlab::sim::Sim {
+        self.ep.sim()
     }
 }
 
@@ -178,93 +98,33 @@ impl Sim {
             None => scene,
         };
         let sim = boomlab::sim::Sim::new(&scene, model).map_err(raise)?;
-        let mut s = Sim {
-            sim,
-            builtin,
-            out,
-            record,
-            outputs: None,
-            obs: Vec::new(),
-            tick: 0,
-            ticks: 0,
-            error: None,
-            closed: false,
-            finished: None,
-        };
-        s.start()?;
-        Ok(s)
+        Ok(Sim {
+            ep: Episode::new(sim, builtin, out, record).map_err(raise)?,
+        })
     }
 
     /// Back to the initial state (another seed if given), ending the episode's outputs
     /// (written again, over them, for the new episode).
     #[pyo3(signature = (seed=None))]
     fn reset(&mut self, seed: Option<u64>) -> PyResult<()> {
-        if self.outputs.is_some() {
-            self.end(Ok(()));
-        }
-        match seed {
-            Some(s) => self.sim.reset_with_seed(s),
-            None => self.sim.reset(),
-        }
-        .map_err(raise)?;
-        self.start()
+        self.ep.reset(seed).map_err(raise)
     }
 
     /// One control tick with `u` (one command per valve, in `command_names` order) and the
     /// next tick's observation, as little-endian f64 bytes.
     fn step<'py>(&mut self, py: Python<'py>, u: Vec<f64>) -> PyResult<Bound<'py, PyBytes>> {
-        if let Some(e) = &self.error {
-            return Err(refuse(format!(
-                "the episode ended with an error ({e}); reset it"
-            )));
-        }
-        if self.closed {
-            return Err(refuse(format!(
-                "the episode was closed at t = {:.4} s; reset it",
-                self.sim.time_s()
-            )));
-        }
-        if self.tick >= self.ticks {
-            return Err(refuse(format!(
-                "the episode is over ({} ticks, {} s); reset it",
-                self.ticks,
-                self.sim.scene().duration_s
-            )));
-        }
-        // A wrong count is refused before anything moves: the episode goes on.
-        self.sim.check_inputs(&u).map_err(raise)?;
-        let result = match self.outputs.as_mut() {
-            Some(o) => self.sim.tick(&u, o),
-            None => self.sim.tick(&u, &mut NullSink),
-        };
-        match result {
-            Ok(()) => {
-                self.tick += 1;
-                if self.tick >= self.ticks {
-                    // The outputs end where `boomlab run` ends them: before the next tick
-                    // is sensed.
-                    self.end(Ok(()));
-                }
-                self.sim.sense();
-                self.sim.observe_into(&mut self.obs);
-                Ok(f64_bytes(py, &self.obs))
-            }
-            Err(e) => {
-                let msg = e.to_string();
-                self.end(Err(e));
-                Err(refuse(msg))
-            }
-        }
+        self.ep.step(&u).map_err(refuse)?;
+        Ok(f64_bytes(py, self.ep.observation()))
     }
 
     /// The observation of the current tick (little-endian f64 bytes).
     fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        f64_bytes(py, &self.obs)
+        f64_bytes(py, self.ep.observation())
     }
 
     /// The observation's value names and its groups as (name, first, length).
     fn layout(&self) -> (Vec<String>, Vec<(String, usize, usize)>) {
-        let l = self.sim.observation_layout();
+        let l = self.sim().observation_layout();
         let groups = l
             .groups
             .iter()
@@ -275,21 +135,18 @@ impl Sim {
 
     /// Ends the episode now (its outputs finished, status "ok" up to here).
     fn close(&mut self) {
-        if self.outputs.is_some() {
-            self.end(Ok(()));
-        }
-        self.closed = true;
+        self.ep.close();
     }
 
     /// The finished episode's `summary.json` (None before its end or without `out`).
     fn summary_json(&self) -> Option<String> {
-        self.finished.as_ref().map(|f| f.summary_json.clone())
+        self.ep.finished().map(|f| f.summary_json.clone())
     }
 
     /// The finished episode's output problems: files or the recording that could not be
     /// written, and the error that ended it.
     fn output_errors(&self) -> Vec<String> {
-        self.finished.as_ref().map_or_else(Vec::new, |f| {
+        self.ep.finished().map_or_else(Vec::new, |f| {
             f.write_errors
                 .iter()
                 .cloned()
@@ -300,11 +157,11 @@ impl Sim {
 
     #[getter]
     fn command_names(&self) -> Vec<String> {
-        self.sim.command_names()
+        self.sim().command_names()
     }
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.sim
+        self.sim()
             .model()
             .joints
             .iter()
@@ -313,7 +170,7 @@ impl Sim {
     }
     #[getter]
     fn estimator_names(&self) -> Vec<String> {
-        self.sim
+        self.sim()
             .estimator_kinds()
             .iter()
             .map(|k| k.name().to_string())
@@ -321,65 +178,65 @@ impl Sim {
     }
     #[getter]
     fn feedback_name(&self) -> String {
-        self.sim.scene().estimation.feedback.name().to_string()
+        self.sim().scene().estimation.feedback.name().to_string()
     }
     #[getter]
     fn engage_s(&self) -> f64 {
-        self.sim.engage_s()
+        self.sim().engage_s()
     }
     #[getter]
     fn control_hz(&self) -> f64 {
-        self.sim.scene().rates.control_hz
+        self.sim().scene().rates.control_hz
     }
     #[getter]
     fn duration_s(&self) -> f64 {
-        self.sim.scene().duration_s
+        self.sim().scene().duration_s
     }
     #[getter]
     fn time(&self) -> f64 {
-        self.sim.time_s()
+        self.sim().time_s()
     }
     #[getter]
     fn tick(&self) -> usize {
-        self.tick
+        self.ep.tick()
     }
     #[getter]
     fn ticks(&self) -> usize {
-        self.ticks
+        self.ep.ticks()
     }
     #[getter]
     fn done(&self) -> bool {
-        self.is_done()
+        self.ep.is_done()
     }
     #[getter]
     fn error(&self) -> Option<String> {
-        self.error.clone()
+        self.ep.error().map(str::to_string)
     }
     #[getter]
     fn scene_name(&self) -> String {
-        self.sim.scene().name.clone()
+        self.sim().scene().name.clone()
     }
     #[getter]
     fn seed(&self) -> u64 {
-        self.sim.scene().seed
+        self.sim().scene().seed
     }
     #[getter]
     fn has_path(&self) -> bool {
-        self.sim.path().is_some()
+        self.sim().path().is_some()
     }
 
     /// The scene's joint-controller kind and gains per joint (`kp`, `kv`, `ka`, `ki`, `kd`),
     /// None without `[control]`.
     fn control(&self) -> Option<(String, Vec<(String, [f64; 5])>)> {
-        let c = self.sim.scene().control.as_ref()?;
+        let c = self.sim().scene().control.as_ref()?;
         let kind = serde_json::to_value(c.kind)
             .ok()
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default();
-        let gains = self.sim.scene_gains()?;
+        let gains = self.sim().scene_gains()?;
         Some((
             kind,
-            self.sim
+            self.sim()
                 .model()
                 .joints
                 .iter()
@@ -391,7 +248,7 @@ impl Sim {
 
     /// The chips and the axes each reads, in the observation's order.
     fn chips(&self) -> Vec<(String, Vec<String>)> {
-        self.sim.sensors().map_or_else(Vec::new, |s| {
+        self.sim().sensors().map_or_else(Vec::new, |s| {
             s.chips
                 .iter()
                 .map(|c| {
@@ -426,7 +283,7 @@ impl Estimator {
                 ))
             })?;
         Ok(Estimator {
-            stage: sim.sim.estimator_stage(kind).map_err(raise)?,
+            stage: sim.sim().estimator_stage(kind).map_err(raise)?,
         })
     }
 
@@ -487,7 +344,7 @@ impl FeedbackFilter {
     #[new]
     fn new(sim: &Sim) -> Self {
         FeedbackFilter {
-            stage: sim.sim.feedback_stage(),
+            stage: sim.sim().feedback_stage(),
         }
     }
 
@@ -517,9 +374,9 @@ impl JointController {
     #[new]
     fn new(sim: &Sim) -> PyResult<Self> {
         Ok(JointController {
-            controller: sim.sim.controller_stage().map_err(raise)?,
-            dt: 1.0 / sim.sim.scene().rates.control_hz,
-            joints: sim.sim.model().joints.len(),
+            controller: sim.sim().controller_stage().map_err(raise)?,
+            dt: 1.0 / sim.sim().scene().rates.control_hz,
+            joints: sim.sim().model().joints.len(),
         })
     }
 

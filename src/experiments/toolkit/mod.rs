@@ -2,6 +2,7 @@
 //! records, a run's summary and files, the lockstep socket for outside controllers, and the
 //! paper's figures.
 
+pub mod episode;
 pub mod figures;
 pub mod lockstep;
 pub mod open_loop;
