@@ -76,6 +76,10 @@ enum Command {
     /// for CI, exit 1 when a required criterion fails.
     #[command(allow_negative_numbers = true)]
     Test(cli::test::Args),
+    /// Write the scene as an FMI 2.0 co-simulation FMU (for Simulink, Modelica tools, FMPy):
+    /// the observation as outputs, the valve commands as inputs.
+    #[command(allow_negative_numbers = true)]
+    Fmu(cli::fmu::Args),
 }
 
 fn main() -> ExitCode {
@@ -99,6 +103,7 @@ fn main() -> ExitCode {
         Command::Check(a) => cli::check::run(a),
         Command::Schema(a) => cli::schema::run(a),
         Command::Test(a) => cli::test::run(a),
+        Command::Fmu(a) => cli::fmu::run(a),
     };
     match result {
         Ok(code) => code,

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod calibrate;
 pub mod check;
 pub mod compare;
+pub mod fmu;
 pub mod freqresp;
 pub mod identify;
 pub mod run;

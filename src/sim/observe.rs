@@ -54,11 +54,14 @@ impl ObsGroup {
     }
 }
 
-/// The observation vector's layout: each value's name and the span of each group.
+/// The observation vector's layout: each value's name and unit and the span of each group.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObsLayout {
     /// Each value's name, in vector order.
     pub names: Vec<String>,
+    /// Each value's SI unit as FMI writes units (`s`, `m`, `rad/s`, `m/s2`, `Pa`, `N`; `1` for
+    /// a dimensionless value), in vector order.
+    pub units: Vec<&'static str>,
     /// Each group with its first index and length, in [`ObsGroup::ALL`] order.
     pub groups: Vec<(ObsGroup, usize, usize)>,
 }
@@ -69,19 +72,34 @@ impl Sim {
         let joints = self.model.coord_names();
         let n = self.model.joints.len();
         let mut names = Vec::new();
+        let mut units: Vec<&'static str> = Vec::new();
         let mut groups = Vec::new();
+        let prismatic = |k: usize| self.model.coord(k).kind == crate::model::JointKind::Prismatic;
+        let joint_units = |k: usize| {
+            if prismatic(k) {
+                ["m", "m/s", "m/s2"]
+            } else {
+                ["rad", "rad/s", "rad/s2"]
+            }
+        };
         for g in ObsGroup::ALL {
             let start = names.len();
             let channel = |c: Channel| c.name(&joints);
             match g {
-                ObsGroup::Time => names.push("t".to_string()),
+                ObsGroup::Time => {
+                    names.push("t".to_string());
+                    units.push("s");
+                }
                 ObsGroup::Reference => {
                     names.extend((0..n).map(|j| channel(Channel::Reference(j))));
+                    units.extend((0..n).map(|j| joint_units(j)[0]));
                     names.extend([channel(Channel::TipXRef), channel(Channel::TipYRef)]);
+                    units.extend(["m", "m"]);
                 }
                 ObsGroup::Feedback => {
                     for j in 0..n {
                         names.extend(Quantity::ALL.map(|q| channel(Channel::FedBack(j, q))));
+                        units.extend(joint_units(j));
                     }
                 }
                 ObsGroup::Estimates => {
@@ -89,6 +107,7 @@ impl Sim {
                         for j in 0..n {
                             names
                                 .extend(Quantity::ALL.map(|q| channel(Channel::Estimate(e, j, q))));
+                            units.extend(joint_units(j));
                         }
                     }
                 }
@@ -102,6 +121,10 @@ impl Sim {
                                     truth: false,
                                 };
                                 names.push(s.channel_name(&ch, &self.model));
+                                units.push(match axis {
+                                    crate::sensors::Axis::Gx => "rad/s",
+                                    _ => "m/s2",
+                                });
                             }
                         }
                         for joint in 0..n {
@@ -110,9 +133,11 @@ impl Sim {
                                 truth: false,
                             };
                             names.push(s.channel_name(&ch, &self.model));
+                            units.push(joint_units(joint)[0]);
                         }
                     }
                     for p in &self.positions {
+                        units.push("m");
                         names.push(match p {
                             PositionSensor::DrawWire { joint, .. } => {
                                 format!("{}_wire", joints[*joint])
@@ -126,24 +151,32 @@ impl Sim {
                 ObsGroup::Truth => {
                     for k in 0..joints.len() {
                         names.extend(Quantity::ALL.map(|q| channel(Channel::Joint(k, q))));
+                        units.extend(joint_units(k));
                     }
                     for a in &self.actuators {
-                        names.extend(
-                            CylinderSignal::ALL
-                                .iter()
-                                .filter(|&&s| s != CylinderSignal::Command)
-                                .map(|&s| channel(Channel::Cylinder(a.joint, s))),
-                        );
+                        for &s in CylinderSignal::ALL.iter() {
+                            if s != CylinderSignal::Command {
+                                names.push(channel(Channel::Cylinder(a.joint, s)));
+                                units.push(s.unit());
+                            }
+                        }
                     }
                     names.extend([channel(Channel::TipX), channel(Channel::TipY)]);
+                    units.extend(["m", "m"]);
                     if self.path.is_some() {
                         names.push(channel(Channel::TrackingError));
+                        units.push("m");
                     }
                 }
             }
             groups.push((g, start, names.len() - start));
         }
-        ObsLayout { names, groups }
+        debug_assert_eq!(names.len(), units.len());
+        ObsLayout {
+            names,
+            units,
+            groups,
+        }
     }
 
     /// Writes the observation of the tick (after [`Sim::sense`]) into `out`, in

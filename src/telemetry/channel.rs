@@ -62,6 +62,18 @@ impl CylinderSignal {
         CylinderSignal::Force,
     ];
 
+    /// The signal's SI unit as FMI writes units: the command and the spool are normalised
+    /// (`1`), the pressures `Pa`, the length `m`, the rate `m/s`, the force `N`.
+    pub fn unit(self) -> &'static str {
+        match self {
+            CylinderSignal::Command | CylinderSignal::Spool => "1",
+            CylinderSignal::PressureA | CylinderSignal::PressureB => "Pa",
+            CylinderSignal::Length => "m",
+            CylinderSignal::Rate => "m/s",
+            CylinderSignal::Force => "N",
+        }
+    }
+
     /// The column suffix after the joint name: `u`, `spool`, `pa`, `pb`, `cyl_len`, `cyl_vel`,
     /// `cyl_force`.
     pub fn suffix(self) -> &'static str {
