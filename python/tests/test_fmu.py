@@ -241,3 +241,20 @@ def test_reset_returns_to_the_initial_equilibrium_and_the_library_loads_again(fm
     s2.free()
     np.testing.assert_array_equal(first, again)
     np.testing.assert_array_equal(first, third)
+
+
+def test_the_guides_fmpy_example_gives_boomlab_runs_telemetry(fmu, boomlab_bin, tmp_path, monkeypatch):
+    """Docs: the FMPy example of the guide's FMU chapter runs as written (on hiab.fmu in the
+    working folder) and its telemetry.csv is `boomlab run`'s of the scene, byte for byte, as
+    the chapter says."""
+    import re
+
+    path, _ = fmu
+    text = (REPO / "docs" / "src" / "fmu.md").read_text()
+    (code,) = re.findall(r"```python\n(.*?)```", text, re.S)
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(path, tmp_path / "hiab.fmu")
+    exec(compile(code, "fmu.md", "exec"), {})
+    subprocess.run([str(boomlab_bin), "run", str(SCENE), "--no-record", "--out", str(tmp_path / "ref")], check=True,
+                   capture_output=True)
+    assert (tmp_path / "runs" / "fmu" / "telemetry.csv").read_bytes() == (tmp_path / "ref" / "telemetry.csv").read_bytes()
