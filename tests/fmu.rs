@@ -70,7 +70,10 @@ fn the_same_scene_gives_the_same_fmu_and_another_override_another_guid() {
     let (_, xa) = unpack(&a, &d, "ua");
     let (_, xc) = unpack(&c, &d, "uc");
     assert_ne!(guid(&xa), guid(&xc));
-    assert!(xc.contains("name=\"hydraulics.supply_pressure_pa\"") && xc.contains("start=\"15000000.0\""));
+    assert!(
+        xc.contains("name=\"hydraulics.supply_pressure_pa\"")
+            && xc.contains("start=\"15000000.0\"")
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -81,7 +84,12 @@ fn bad_input_to_boomlab_fmu_is_refused_in_one_line() {
     let d = tmp("fmu_bad");
     let (_, o) = export(&d, "x", &["--set", "hydraulics.no_such_key=1"]);
     assert_bad_input(&o, &["no_such_key"]);
-    let o = boomlab(&["fmu", "scenes/nope.toml", "--out", d.join("y.fmu").to_str().unwrap()]);
+    let o = boomlab(&[
+        "fmu",
+        "scenes/nope.toml",
+        "--out",
+        d.join("y.fmu").to_str().unwrap(),
+    ]);
     assert_bad_input(&o, &["scenes/nope.toml"]);
     let o = boomlab(&[
         "fmu",
@@ -115,38 +123,65 @@ fn the_instance_follows_fmis_state_machine_and_names_each_misuse() {
     assert!(o.status.success());
     let (res, xml) = unpack(&fmu, &d, "u");
     let g = guid(&xml);
-    assert!(Instance::new(&res, "{00000000-0000-0000-0000-000000000000}")
-        .err()
-        .unwrap()
-        .contains("different exports"));
+    assert!(
+        Instance::new(&res, "{00000000-0000-0000-0000-000000000000}")
+            .err()
+            .unwrap()
+            .contains("different exports")
+    );
     let mut i = Instance::new(&res, &g).unwrap();
-    assert!(i.get_real(vr(&i, "lift_q")).unwrap_err().contains("not allowed now"));
+    assert!(i
+        .get_real(vr(&i, "lift_q"))
+        .unwrap_err()
+        .contains("not allowed now"));
     i.setup_experiment(0.0, Some(20.0)).unwrap();
     i.enter_initialization().unwrap();
     let lift_q0 = i.get_real(vr(&i, "lift_q")).unwrap();
-    assert!((1.0..1.5).contains(&lift_q0), "the initial lift angle {lift_q0}");
+    assert!(
+        (1.0..1.5).contains(&lift_q0),
+        "the initial lift angle {lift_q0}"
+    );
     i.exit_initialization().unwrap();
     assert_eq!(i.phase(), Phase::StepMode);
-    let e = i.set_real(vr(&i, "hydraulics.supply_pressure_pa"), 1.5e7).unwrap_err();
+    let e = i
+        .set_real(vr(&i, "hydraulics.supply_pressure_pa"), 1.5e7)
+        .unwrap_err();
     assert!(e.contains("setting the parameter"), "{e}");
-    assert!(i.do_step(0.0, 0.003).unwrap_err().contains("not a positive multiple"));
-    assert!(i.do_step(0.0, -0.002).unwrap_err().contains("not a positive multiple"));
-    assert!(i.do_step(0.5, 0.002).unwrap_err().contains("the FMU is at t = 0"));
-    assert!(i.set_real(vr(&i, "lift_u"), f64::NAN).unwrap_err().contains("not a finite number"));
+    assert!(i
+        .do_step(0.0, 0.003)
+        .unwrap_err()
+        .contains("not a positive multiple"));
+    assert!(i
+        .do_step(0.0, -0.002)
+        .unwrap_err()
+        .contains("not a positive multiple"));
+    assert!(i
+        .do_step(0.5, 0.002)
+        .unwrap_err()
+        .contains("the FMU is at t = 0"));
+    assert!(i
+        .set_real(vr(&i, "lift_u"), f64::NAN)
+        .unwrap_err()
+        .contains("not a finite number"));
     // 20 s in two steps: the stop time lengthened the 16 s scene.
     i.do_step(0.0, 10.0).unwrap();
     i.do_step(10.0, 10.0).unwrap();
     assert!((i.time() - 20.0).abs() < 1e-9 && i.terminated());
-    assert!(i.do_step(20.0, 0.002).unwrap_err().contains("the episode is over"));
+    assert!(i
+        .do_step(20.0, 0.002)
+        .unwrap_err()
+        .contains("the episode is over"));
     // Overrides that remove an estimator change the outputs: refused at initialization.
     i.reset();
-    i.set_string(vr(&i, "sets"), "estimation.estimators=[\"encoder\"]").unwrap();
+    i.set_string(vr(&i, "sets"), "estimation.estimators=[\"encoder\"]")
+        .unwrap();
     i.enter_initialization().unwrap();
     let e = i.exit_initialization().unwrap_err();
     assert!(e.contains("change the FMU's variables"), "{e}");
     // A bad value is the scene loader's own message, naming the key.
     i.reset();
-    i.set_real(vr(&i, "hydraulics.supply_pressure_pa"), -1.0).unwrap();
+    i.set_real(vr(&i, "hydraulics.supply_pressure_pa"), -1.0)
+        .unwrap();
     i.enter_initialization().unwrap();
     let e = i.exit_initialization().unwrap_err();
     assert!(e.contains("hydraulics.supply_pressure_pa"), "{e}");
