@@ -258,3 +258,64 @@ def test_the_guides_fmpy_example_gives_boomlab_runs_telemetry(fmu, boomlab_bin, 
     subprocess.run([str(boomlab_bin), "run", str(SCENE), "--no-record", "--out", str(tmp_path / "ref")], check=True,
                    capture_output=True)
     assert (tmp_path / "runs" / "fmu" / "telemetry.csv").read_bytes() == (tmp_path / "ref" / "telemetry.csv").read_bytes()
+
+
+def test_the_c_functions_take_odd_and_null_arguments(fmu, tmp_path):
+    """Robustness at the C boundary (ctypes, no FMPy wrapper): every fmi2 function is exported;
+    a null component, a null GUID, a model-exchange request and null arrays with a count above 0
+    are refused (fmi2Error or NULL) without a crash; null arrays with a count of 0 are fine; the
+    unsupported functions say fmi2Error and the statuses answer; a resource folder whose path
+    has a space (percent-encoded in its URI) is found."""
+    _, unzipped = fmu
+    spaced = tmp_path / "with space"
+    shutil.copytree(unzipped, spaced)
+    lib = ctypes.CDLL(str(spaced / "binaries" / "linux64" / "boomlab.so"))
+    names = """GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment
+    EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger GetBoolean
+    GetString SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFMUstate
+    SerializedFMUstateSize SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative
+    SetRealInputDerivatives GetRealOutputDerivatives DoStep CancelStep GetStatus GetRealStatus
+    GetIntegerStatus GetBooleanStatus GetStringStatus""".split()
+    assert len(names) == 34 and all(hasattr(lib, "fmi2" + n) for n in names)
+    lib.fmi2GetVersion.restype = lib.fmi2GetTypesPlatform.restype = ctypes.c_char_p
+    assert (lib.fmi2GetVersion(), lib.fmi2GetTypesPlatform()) == (b"2.0", b"default")
+    lib.fmi2Instantiate.restype = ctypes.c_void_p
+    lib.fmi2Instantiate.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_void_p,
+                                    ctypes.c_int, ctypes.c_int]
+    lib.fmi2DoStep.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+    lib.fmi2FreeInstance.argtypes = [ctypes.c_void_p]
+    for f in ("GetReal", "GetInteger", "GetString", "GetFMUstate", "Terminate", "Reset", "GetBooleanStatus",
+              "GetRealStatus", "GetDirectionalDerivative", "CancelStep", "SetupExperiment",
+              "EnterInitializationMode", "ExitInitializationMode"):
+        getattr(lib, "fmi2" + f).argtypes = None
+    md = read_model_description(str(spaced))
+    uri = spaced.joinpath("resources").as_uri().encode()
+    assert b"%20" in uri
+    assert lib.fmi2DoStep(None, 0.0, DT, 1) == 3
+    lib.fmi2FreeInstance(None)
+    assert lib.fmi2Instantiate(b"x", 1, None, uri, None, 0, 0) is None
+    assert lib.fmi2Instantiate(b"x", 0, md.guid.encode(), uri, None, 0, 0) is None  # model exchange
+    c = lib.fmi2Instantiate(None, 1, md.guid.encode(), uri, None, 0, 0)  # no name, no callbacks
+    assert c is not None
+    c = ctypes.c_void_p(c)
+    assert lib.fmi2SetupExperiment(c, 0, ctypes.c_double(0.0), ctypes.c_double(0.0), 0, ctypes.c_double(0.0)) == 0
+    assert lib.fmi2EnterInitializationMode(c) == 0 and lib.fmi2ExitInitializationMode(c) == 0
+    assert lib.fmi2GetReal(c, None, ctypes.c_size_t(0), None) == 0
+    assert lib.fmi2GetReal(c, None, ctypes.c_size_t(1), None) == 3
+    lib.fmi2Reset(c)
+    assert lib.fmi2SetupExperiment(c, 0, ctypes.c_double(0.0), ctypes.c_double(0.0), 0, ctypes.c_double(0.0)) == 0
+    assert lib.fmi2EnterInitializationMode(c) == 0 and lib.fmi2ExitInitializationMode(c) == 0
+    state = ctypes.c_void_p()
+    assert lib.fmi2GetFMUstate(c, ctypes.byref(state)) == 3
+    lib.fmi2Reset(c)
+    assert lib.fmi2SetupExperiment(c, 0, ctypes.c_double(0.0), ctypes.c_double(0.0), 0, ctypes.c_double(0.0)) == 0
+    assert lib.fmi2EnterInitializationMode(c) == 0 and lib.fmi2ExitInitializationMode(c) == 0
+    assert lib.fmi2DoStep(c, 0.0, 0.01, 1) == 0
+    t, done = ctypes.c_double(), ctypes.c_int(7)
+    assert lib.fmi2GetRealStatus(c, 2, ctypes.byref(t)) == 0 and abs(t.value - 0.01) < 1e-12
+    assert lib.fmi2GetBooleanStatus(c, 3, ctypes.byref(done)) == 0 and done.value == 0
+    vr = (ctypes.c_uint * 2)(*[v.valueReference for v in md.modelVariables if v.name in ("sets", "out")])
+    out = (ctypes.c_char_p * 2)()
+    assert lib.fmi2GetString(c, vr, ctypes.c_size_t(2), out) == 0 and list(out) == [b"", b""]
+    assert lib.fmi2Terminate(c) == 0
+    lib.fmi2FreeInstance(c)

@@ -12,6 +12,7 @@ mod sink;
 pub mod stats;
 mod summary;
 mod writer;
+pub mod xml;
 
 pub use channel::{Channel, Columns, CylinderSignal, Quantity};
 pub use files::{CsvSink, StatsSink};

@@ -11,21 +11,8 @@ use super::interface::{Interface, Kind, Start};
 pub const MODEL_IDENTIFIER: &str = "boomlab";
 
 /// Text safe in an XML attribute.
-pub fn xml_attr(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            '\n' => out.push_str("&#10;"),
-            c if c.is_control() => {}
-            c => out.push(c),
-        }
-    }
-    out
+fn xml_attr(s: &str) -> String {
+    crate::telemetry::xml::xml_escape(s, true)
 }
 
 /// A unit's SI base-unit exponents as FMI's `<BaseUnit>` attributes (empty: dimensionless).
@@ -49,8 +36,7 @@ fn base_unit(unit: &str) -> &'static str {
 
 /// A number as FMI writes a Real start: the shortest form that reads back exactly.
 fn real(x: f64) -> String {
-    let s = format!("{x:?}");
-    s
+    format!("{x:?}")
 }
 
 /// A GUID for the description: a 128-bit FNV-1a hash of its text, as 8-4-4-4-12 hex digits,

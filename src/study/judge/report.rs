@@ -47,23 +47,9 @@ pub fn table(reports: &[TestReport]) -> String {
     s
 }
 
-/// Text safe in XML: the five special characters escaped, control characters (and ANSI
-/// escapes with them) dropped.
+/// Text safe in XML element text and in attributes without line breaks.
 fn xml(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            '\n' | '\t' => out.push(c),
-            c if c.is_control() => {}
-            c => out.push(c),
-        }
-    }
-    out
+    crate::telemetry::xml::xml_escape(s, false)
 }
 
 /// JUnit XML: one `<testsuite>` per test file (`name` the test, `file` its path), one
