@@ -1,6 +1,6 @@
-"""Type stubs of boomlab's extension module (python/src/lib.rs)."""
+"""Type stubs of boomlab's extension module (python/src/lib.rs, python/src/testing.rs)."""
 
-from typing import List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 __version__: str
 
@@ -77,3 +77,27 @@ class FeedbackFilter:
 class JointController:
     def __init__(self, sim: Sim) -> None: ...
     def update(self, q_ref: List[float], q: List[float], qd: List[float], qdd: List[float]) -> List[float]: ...
+
+# The judge of `boomlab test` (boomlab.testing wraps these; values cross as JSON text).
+def is_test_file(path: str) -> bool: ...
+def read_test(path: str) -> str: ...
+def judge(
+    expect_json: str,
+    summary_json: str,
+    columns: Dict[str, List[float]],
+    baseline: Optional[Dict[str, List[float]]] = None,
+) -> str: ...
+def verdict(expect_json: str, results_json: str) -> str: ...
+def step_info(
+    t: List[float], y: List[float], t0: float, t1: float, band: float = 0.02, reference: Optional[float] = None
+) -> Optional[str]: ...
+def wilson_lower(k: int, n: int, confidence: float) -> float: ...
+def quantile(values: List[float], q: float) -> float: ...
+def run_test(
+    path: str,
+    out: str,
+    jobs: int,
+    seeds: Optional[int] = None,
+    update_baselines: bool = False,
+    driver: Optional[Callable[[Optional[str], List[str], int, str, str, str], Tuple[Optional[str], Optional[str]]]] = None,
+) -> str: ...
