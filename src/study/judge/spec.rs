@@ -468,7 +468,7 @@ pub fn read(path: &Path) -> Result<Test> {
 }
 
 /// Checks one criterion and gives its subject; `at(field)` names a field in the message (as
-/// `field `expect[0].le` (`max e_c`)`).
+/// ``field `expect[0].le` (`max e_c`)``).
 pub fn check_expect(
     e: &Expect,
     at: &dyn Fn(&str) -> String,
