@@ -135,10 +135,16 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
             }
         }
         let failed = reports.iter().filter(|r| !r.passed()).count();
+        let skipped = reports.iter().filter(|r| r.skipped.is_some()).count();
         println!(
-            "{} of {} tests passed{}",
-            reports.len() - failed,
-            reports.len(),
+            "{} of {} tests passed{}{}",
+            reports.len() - failed - skipped,
+            reports.len() - skipped,
+            if skipped > 0 {
+                format!(", {skipped} skipped")
+            } else {
+                String::new()
+            },
             a.junit
                 .as_ref()
                 .map_or(String::new(), |j| format!("; JUnit in {}", j.display()))
