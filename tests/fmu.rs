@@ -10,6 +10,7 @@ mod common;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use boomlab::experiments::fmu::instance::StepEnd;
 use boomlab::experiments::fmu::{Instance, Phase};
 use common::cli::tmp;
 use common::{assert_bad_input, boomlab};
@@ -84,6 +85,8 @@ fn bad_input_to_boomlab_fmu_is_refused_in_one_line() {
     let d = tmp("fmu_bad");
     let (_, o) = export(&d, "x", &["--set", "hydraulics.no_such_key=1"]);
     assert_bad_input(&o, &["no_such_key"]);
+    let (_, o) = export(&d, "s", &["--set", "seed=3000000000"]);
+    assert_bad_input(&o, &["fmi2Integer", "3000000000"]);
     let o = boomlab(&[
         "fmu",
         "scenes/nope.toml",
@@ -164,13 +167,12 @@ fn the_instance_follows_fmis_state_machine_and_names_each_misuse() {
         .unwrap_err()
         .contains("not a finite number"));
     // 20 s in two steps: the stop time lengthened the 16 s scene.
-    i.do_step(0.0, 10.0).unwrap();
-    i.do_step(10.0, 10.0).unwrap();
+    assert_eq!(i.do_step(0.0, 10.0).unwrap(), StepEnd::Complete);
+    assert_eq!(i.do_step(10.0, 10.0).unwrap(), StepEnd::Complete);
     assert!((i.time() - 20.0).abs() < 1e-9 && i.terminated());
-    assert!(i
-        .do_step(20.0, 0.002)
-        .unwrap_err()
-        .contains("the episode is over"));
+    // Past the end: fmi2Discard, not an error, and the time stays.
+    assert_eq!(i.do_step(20.0, 0.002).unwrap(), StepEnd::Ended);
+    assert!((i.time() - 20.0).abs() < 1e-9);
     // Overrides that remove an estimator change the outputs: refused at initialization.
     i.reset();
     i.set_string(vr(&i, "sets"), "estimation.estimators=[\"encoder\"]")
@@ -178,6 +180,28 @@ fn the_instance_follows_fmis_state_machine_and_names_each_misuse() {
     i.enter_initialization().unwrap();
     let e = i.exit_initialization().unwrap_err();
     assert!(e.contains("change the FMU's variables"), "{e}");
+    // The seed parameter applies where it differs from its start; else `sets` may set it.
+    let seed_of = |i: &mut Instance| {
+        i.enter_initialization().unwrap();
+        let v = i.get_real(vr(i, "link1_p_ax")).unwrap_or(f64::NAN);
+        let _ = i.exit_initialization();
+        let mut after = Vec::new();
+        for k in 0..5 {
+            i.do_step(0.002 * k as f64, 0.002).unwrap();
+            after.push(i.get_real(vr(i, "lift_enc")).unwrap());
+        }
+        (v, after)
+    };
+    i.reset();
+    i.set_string(vr(&i, "sets"), "seed=5").unwrap();
+    let by_sets = seed_of(&mut i);
+    i.reset();
+    i.set_integer(vr(&i, "seed"), 5).unwrap();
+    let by_param = seed_of(&mut i);
+    i.reset();
+    let by_scene = seed_of(&mut i);
+    assert_eq!(by_sets.1, by_param.1);
+    assert_ne!(by_sets.1, by_scene.1);
     // A bad value is the scene loader's own message, naming the key.
     i.reset();
     i.set_real(vr(&i, "hydraulics.supply_pressure_pa"), -1.0)

@@ -16,6 +16,7 @@ use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
+use boomlab::experiments::fmu::instance::StepEnd;
 use boomlab::experiments::fmu::Instance;
 
 type fmi2Component = *mut c_void;
@@ -96,7 +97,7 @@ impl Component {
     fn log(&self, status: fmi2Status, msg: &str) {
         let category = match status {
             OK => "logAll",
-            WARNING => "logStatusWarning",
+            WARNING | DISCARD => "logStatusWarning",
             _ => "logStatusError",
         };
         if status != OK || self.log_all {
@@ -113,8 +114,8 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "a panic".into())
 }
 
-/// Runs `f` on the instance `c`: an error is logged and returns `fmi2Error` (the instance is
-/// failed: only reset, terminate and free are accepted), a panic the same with its message.
+/// Runs `f` on the instance `c`: an error is logged and returns `fmi2Error`; a panic the same
+/// with its message, and the instance is failed (only reset, terminate and free are accepted).
 fn call(
     c: fmi2Component,
     what: &str,
@@ -134,12 +135,15 @@ fn call(
     }));
     match r {
         Ok(Ok(status)) => {
-            comp.log(OK, &format!("{what}: ok"));
+            if comp.log_all && status == OK {
+                comp.log(OK, &format!("{what}: ok"));
+            }
             status
         }
         Ok(Err(m)) => {
+            // The instance's own state machine refuses what may not follow; an error here
+            // (a bad argument, an unsupported function, a failed tick) leaves it as it was.
             comp.log(ERROR, &format!("{what}: {m}"));
-            comp.inner.fail();
             ERROR
         }
         Err(p) => {
@@ -193,18 +197,21 @@ fn uri_path(uri: &str) -> PathBuf {
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).unwrap_or("zz");
-            if let Ok(b) = u8::from_str_radix(hex, 16) {
-                out.push(b);
-                i += 3;
-                continue;
-            }
+        if bytes[i] == b'%'
+            && i + 2 < bytes.len()
+            && bytes[i + 1].is_ascii_hexdigit()
+            && bytes[i + 2].is_ascii_hexdigit()
+        {
+            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).unwrap_or("00");
+            out.push(u8::from_str_radix(hex, 16).unwrap_or(0));
+            i += 3;
+            continue;
         }
         out.push(bytes[i]);
         i += 1;
     }
-    PathBuf::from(String::from_utf8_lossy(&out).into_owned())
+    use std::os::unix::ffi::OsStrExt;
+    PathBuf::from(std::ffi::OsStr::from_bytes(&out))
 }
 
 // ---- Inquiry, logging, instance life ----
@@ -230,11 +237,16 @@ pub extern "C" fn fmi2SetDebugLogging(
         if n > 0 && categories.is_null() {
             return Err("a null category array with a count above 0".into());
         }
-        let mut all = logging_on != 0;
+        // No categories: every category on or off; else only those named change (errors and
+        // warnings are always logged).
+        let mut all = if n == 0 {
+            logging_on != 0
+        } else {
+            comp.log_all
+        };
         if n > 0 {
             // SAFETY: n category strings (FMI 2.0).
             let cats = unsafe { std::slice::from_raw_parts(categories, n) };
-            all = false;
             for &p in cats {
                 match string_arg(p, "a category")? {
                     "logAll" => all = logging_on != 0,
@@ -501,7 +513,12 @@ pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, _state: fmi2FMUstate) -> fmi
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, _state: *mut fmi2FMUstate) -> fmi2Status {
+pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    // FMI 2.0: freeing a null state (or a pointer to one) is a no-op.
+    // SAFETY: a non-null pointer to an fmi2FMUstate (FMI 2.0).
+    if state.is_null() || unsafe { (*state).is_null() } {
+        return call(c, "fmi2FreeFMUstate", |_| Ok(OK));
+    }
     unsupported(c, "fmi2FreeFMUstate", NO_STATE)
 }
 
@@ -591,7 +608,19 @@ pub extern "C" fn fmi2DoStep(
     _no_set_prior: fmi2Boolean,
 ) -> fmi2Status {
     call(c, "fmi2DoStep", |comp| {
-        comp.inner.do_step(current, step).map(|_| OK)
+        match comp.inner.do_step(current, step)? {
+            StepEnd::Complete => Ok(OK),
+            StepEnd::Ended => {
+                comp.log(
+                DISCARD,
+                &format!(
+                    "fmi2DoStep: the episode ended at t = {} s (the scene's duration, or the stop time): fmi2Terminated is true",
+                    comp.inner.time()
+                ),
+            );
+                Ok(DISCARD)
+            }
+        }
     })
 }
 
@@ -609,13 +638,8 @@ pub extern "C" fn fmi2GetStatus(
     _kind: c_int,
     _value: *mut fmi2Status,
 ) -> fmi2Status {
-    call(c, "fmi2GetStatus", |comp| {
-        comp.log(
-            WARNING,
-            "fmi2GetStatus: no asynchronous step (fmi2DoStepStatus, fmi2PendingStatus) to report",
-        );
-        Ok(DISCARD)
-    })
+    // No asynchronous step (fmi2DoStepStatus, fmi2PendingStatus) to report.
+    call(c, "fmi2GetStatus", |_| Ok(DISCARD))
 }
 
 #[no_mangle]

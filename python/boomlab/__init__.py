@@ -295,6 +295,8 @@ class Sim:
         sets: Sequence[str] = (),
     ) -> None:
         text, is_text = _scene_arg(scene)
+        if isinstance(sets, str):
+            raise BoomlabError(f"sets: expected a list of KEY=VALUE lines, got the string {sets!r} (write [{sets!r}])")
         sets = [str(s) for s in sets] + [f"{k}={_toml_value(v)}" for k, v in (overrides or {}).items()]
         if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0 or seed >= 2**63):
             raise BoomlabError(f"seed: expected an integer in 0 … 2^63 − 1, got {seed!r}")

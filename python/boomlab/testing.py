@@ -330,8 +330,12 @@ def over_seeds(outcomes: Sequence[Union[Outcome, Tuple[int, Outcome]]], *, pass_
         for k in ("le", "ge", "within"):
             expect.pop(k, None)
         expect.update(b)
-    results = [[int(s), {"pass": r.passed, "value": r.value, "actual": r.actual,
-                         "violation": None if r.violation is None else r.violation._asdict()}] for s, r in pairs]
+    def finite(x: Optional[float]) -> Optional[float]:  # JSON has no NaN: null, read back as NaN
+        return None if x is None or not math.isfinite(x) else float(x)
+
+    results = [[int(s), {"pass": r.passed, "value": finite(r.value), "actual": r.actual,
+                         "violation": None if r.violation is None else
+                         {"t_s": finite(r.violation.t_s), "value": finite(r.violation.value)}}] for s, r in pairs]
     return Verdict._of(json.loads(_core.verdict(json.dumps(expect), json.dumps(results))))
 
 
@@ -397,29 +401,46 @@ class TestReport:
         return self.reproduce.replace("{seed}", str(seed)).replace("{out}", out)
 
 
+def _load_file(path: str) -> Any:
+    """A controller's file as a module of its own (a name unique to its path, registered in
+    sys.modules so that what it defines pickles), its folder on sys.path for its own imports."""
+    import hashlib
+
+    if not os.path.isfile(path):
+        raise BoomlabError(f"controller.python: no file {path}")
+    name = "boomlab_controller_" + hashlib.sha1(path.encode()).hexdigest()[:12]
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise BoomlabError(f"controller.python: {path} is not a Python file")
+    mod = importlib.util.module_from_spec(spec)
+    folder = os.path.dirname(path)
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+    sys.modules[name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    return mod
+
+
 def _load_callable(spec: str, test_dir: str) -> Callable[..., Any]:
+    """`file.py:function` (relative to the test file) or `module:function`: a module beside the
+    test file is loaded from there (two test folders with a `ctl.py` each get their own), any
+    other is imported as Python imports it."""
     module, _, name = spec.rpartition(":")
     if module.endswith(".py"):
-        path = os.path.normpath(os.path.join(test_dir, module))
-        mod_name = "boomlab_controller_" + os.path.splitext(os.path.basename(path))[0]
-        loader = importlib.util.spec_from_file_location(mod_name, path)
-        if loader is None or not os.path.exists(path):
-            raise BoomlabError(f"controller.python: no file {path}")
-        mod = importlib.util.module_from_spec(loader)
-        d = os.path.dirname(path)
-        sys.path.insert(0, d)  # the file's own imports beside it
-        try:
-            loader.loader.exec_module(mod)  # type: ignore[union-attr]
-        finally:
-            sys.path.remove(d)
+        mod = _load_file(os.path.normpath(os.path.join(test_dir, module)))
+    elif "." not in module and os.path.isfile(os.path.join(test_dir, module + ".py")):
+        mod = _load_file(os.path.normpath(os.path.join(test_dir, module + ".py")))
     else:
-        sys.path.insert(0, test_dir)
         try:
             mod = importlib.import_module(module)
         except ImportError as e:
             raise BoomlabError(f"controller.python: cannot import {module!r} (from {test_dir}): {e}") from None
-        finally:
-            sys.path.remove(test_dir)
     fn = getattr(mod, name, None)
     if not callable(fn):
         raise BoomlabError(f"controller.python: {module} has no callable {name!r}")
@@ -448,7 +469,9 @@ def _driver() -> Callable[..., Tuple[Optional[str], Optional[str]]]:
                     return None, f"{python} returned {type(per_tick).__name__}, not a controller (observation -> commands) or None"
                 sim.run(per_tick)
             if not sim.done:
-                return None, f"{python} left the run at tick {sim.tick} of {sim.ticks}"
+                left = f"{python} left the run at tick {sim.tick} of {sim.ticks}"
+                sim.close()
+                return (None if sim.summary is None else json.dumps(sim.summary)), left
         except Exception as e:  # the user's controller failed: the run fails, named
             sim.close()
             return (None if sim.summary is None else json.dumps(sim.summary)), f"{python} raised {type(e).__name__}: {e}"

@@ -156,6 +156,9 @@ pub fn run_test(
         update_baselines,
     };
     let stop = AtomicBool::new(false);
+    // An interrupt (KeyboardInterrupt, SystemExit: not an Exception) inside the controller
+    // stops the test between runs and is raised again here.
+    let interrupted: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
     let report = py.detach(|| {
         let mut drive = |c: &DrivenCase| -> (Option<serde_json::Value>, Option<String>) {
             Python::attach(|py| {
@@ -175,6 +178,12 @@ pub fn run_test(
                     Ok((summary, error)) => {
                         (summary.and_then(|s| serde_json::from_str(&s).ok()), error)
                     }
+                    Err(e) if !e.is_instance_of::<pyo3::exceptions::PyException>(py) => {
+                        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                        let msg = format!("interrupted: {e}");
+                        *interrupted.lock().expect("interrupt") = Some(e);
+                        (None, Some(msg))
+                    }
                     Err(e) => (None, Some(format!("the Python controller raised {e}"))),
                 }
             })
@@ -185,6 +194,9 @@ pub fn run_test(
         };
         run_test_driven(&path, &opts, &stop, d)
     });
+    if let Some(e) = interrupted.lock().expect("interrupt").take() {
+        return Err(e);
+    }
     let report = report.map_err(raise)?;
     let json = report::json(std::slice::from_ref(&report));
     Ok(json["tests"][0].to_string())

@@ -264,8 +264,9 @@ def test_the_c_functions_take_odd_and_null_arguments(fmu, tmp_path):
     """Robustness at the C boundary (ctypes, no FMPy wrapper): every fmi2 function is exported;
     a null component, a null GUID, a model-exchange request and null arrays with a count above 0
     are refused (fmi2Error or NULL) without a crash; null arrays with a count of 0 are fine; the
-    unsupported functions say fmi2Error and the statuses answer; a resource folder whose path
-    has a space (percent-encoded in its URI) is found."""
+    unsupported functions say fmi2Error and the statuses answer; a step past the episode's end is
+    fmi2Discard with fmi2Terminated true; a resource folder whose path has a space
+    (percent-encoded in its URI) is found."""
     _, unzipped = fmu
     spaced = tmp_path / "with space"
     shutil.copytree(unzipped, spaced)
@@ -314,6 +315,11 @@ def test_the_c_functions_take_odd_and_null_arguments(fmu, tmp_path):
     t, done = ctypes.c_double(), ctypes.c_int(7)
     assert lib.fmi2GetRealStatus(c, 2, ctypes.byref(t)) == 0 and abs(t.value - 0.01) < 1e-12
     assert lib.fmi2GetBooleanStatus(c, 3, ctypes.byref(done)) == 0 and done.value == 0
+    # Past the episode's end: fmi2Discard (2), fmi2Terminated true, the last time kept.
+    assert lib.fmi2DoStep(c, 0.01, 15.99, 1) == 0
+    assert lib.fmi2DoStep(c, 16.0, DT, 1) == 2
+    assert lib.fmi2GetBooleanStatus(c, 3, ctypes.byref(done)) == 0 and done.value == 1
+    assert lib.fmi2GetRealStatus(c, 2, ctypes.byref(t)) == 0 and abs(t.value - 16.0) < 1e-9
     vr = (ctypes.c_uint * 2)(*[v.valueReference for v in md.modelVariables if v.name in ("sets", "out")])
     out = (ctypes.c_char_p * 2)()
     assert lib.fmi2GetString(c, vr, ctypes.c_size_t(2), out) == 0 and list(out) == [b"", b""]

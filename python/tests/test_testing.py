@@ -183,3 +183,30 @@ def test_the_guides_python_example_runs(tmp_path, monkeypatch):
             exec(compile(code, "testing.md", "exec"), {})
         shown = [line[2:] for line in code.splitlines() if line.startswith("# ")]
         assert out.getvalue().splitlines() == shown
+
+
+def test_each_test_folder_gets_its_own_controller_module(tmp_path):
+    """Python controllers: two test folders with a `ctl.py` each run their own (not the first
+    one imported), and a controller that stops early still leaves its summary."""
+    for name, body in [("a", "def make(sim):\n    return lambda obs: [0.0, 0.0]\n"),
+                       ("b", "def make(sim):\n    raise RuntimeError('the b controller')\n")]:
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "ctl.py").write_text(body)
+    ra = testing.run_test(write_test(tmp_path / "a", "a", 'controller = { python = "ctl:make" }', seeds=1),
+                          out=tmp_path / "out")
+    rb = testing.run_test(write_test(tmp_path / "b", "b", 'controller = { python = "ctl:make" }', seeds=1),
+                          out=tmp_path / "out")
+    assert ra.runs[0]["status"] == "ok"
+    assert "the b controller" in rb.verdicts[0].actual
+
+
+def test_over_seeds_takes_a_violation_without_a_value(tmp_path):
+    """Over seeds: an assessment whose window holds no sample (its violation's time and value are
+    NaN) combines over seeds as a failure, not a crash; a string for `sets` is refused."""
+    run = testing.Run({}, {"t": [0.0, 1.0], "y": [0.0, 1.0]})
+    o = testing.eventually(run, "y", ge=0.5, after_s=2.0)
+    assert not o and math.isnan(o.violation.value)
+    v = testing.over_seeds([o, o])
+    assert not v and len(v.failing_seeds) == 2
+    with pytest.raises(boomlab.BoomlabError, match="a list of KEY=VALUE"):
+        boomlab.Sim(None, sets="duration_s=2")

@@ -9,7 +9,7 @@ use boomlab::Error;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Test files, or folders searched for them (`.toml` files with a `[test]` table)
+    /// Test files, or folders searched for them (`.toml` files with a `[test]` table and an `[[expect]]`)
     /// [default: tests/scenarios].
     pub paths: Vec<PathBuf>,
     /// Worker threads for each test's runs [default: every core].
@@ -74,7 +74,7 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
         return Err(Error::Flag {
             flag: "PATH".into(),
             msg: format!(
-                "no test files (TOML files with a [test] table) under {}{}",
+                "no test files (TOML files with a [test] table and an [[expect]]) under {}{}",
                 paths
                     .iter()
                     .map(|p| p.display().to_string())
@@ -110,15 +110,24 @@ pub fn run(a: Args) -> Result<ExitCode, Error> {
             for v in r.verdicts.iter().filter(|v| !v.pass) {
                 if let Some((seed, _)) = v.failing_seeds.first() {
                     let out = a.out.join(&r.name).join(format!("seed_{seed}"));
-                    println!(
-                        "{} `{}` {}: reproduce seed {seed} with: {}",
-                        report::verdict_word(false, v.required),
-                        r.name,
-                        v.criterion,
-                        r.reproduce
-                            .replace("{seed}", &seed.to_string())
-                            .replace("{out}", &out.display().to_string())
-                    );
+                    if r.reproduce.is_empty() {
+                        println!(
+                            "{} `{}` {}: seed {seed} failed (your controller: run it on that seed to reproduce)",
+                            report::verdict_word(false, v.required),
+                            r.name,
+                            v.criterion
+                        );
+                    } else {
+                        println!(
+                            "{} `{}` {}: reproduce seed {seed} with: {}",
+                            report::verdict_word(false, v.required),
+                            r.name,
+                            v.criterion,
+                            r.reproduce
+                                .replace("{seed}", &seed.to_string())
+                                .replace("{out}", &out.display().to_string())
+                        );
+                    }
                     if let Some(run) = r.runs.iter().find(|run| run.seed == *seed) {
                         println!(
                             "    its telemetry: {}",

@@ -28,6 +28,16 @@ pub enum Phase {
     Failed,
 }
 
+/// How a communication step ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepEnd {
+    /// Every tick of the step ran.
+    Complete,
+    /// The episode reached its end (the scene's duration, or the stop time) before or during
+    /// the step: FMI's `fmi2Discard`, with `fmi2Terminated` true.
+    Ended,
+}
+
 /// A parameter's or an input's current value.
 #[derive(Clone, Debug, PartialEq)]
 enum Value {
@@ -152,11 +162,6 @@ impl Instance {
                 _ => {}
             }
         }
-        // A stop time past the scene's end lengthens the episode; an earlier one ends it at
-        // fmi2Terminate (a scene's duration may not end before its path).
-        if let Some(s) = self.stop_time.filter(|&s| s > self.iface.duration_s) {
-            sets.push(format!("duration_s={}", toml_number(s)));
-        }
         Ok(sets)
     }
 
@@ -165,8 +170,9 @@ impl Instance {
             .vars
             .iter()
             .zip(&self.values)
-            .find_map(|(v, val)| match (&v.kind, val) {
-                (Kind::Seed, Value::Integer(n)) => Some(*n as u64),
+            .find_map(|(v, val)| match (&v.kind, val, &v.start) {
+                // Where it differs from its start (else the scene's seed, or that of `sets`).
+                (Kind::Seed, Value::Integer(n), Start::Integer(s)) if n != s => Some(*n as u64),
                 _ => None,
             })
     }
@@ -184,7 +190,14 @@ impl Instance {
 
     /// Builds the episode from the parameters; its variables must be the description's.
     fn build(&mut self) -> Result<(), String> {
-        let sets = self.overrides()?;
+        let mut sets = self.overrides()?;
+        // A stop time past the episode's end (after the overrides) lengthens it; an earlier one
+        // ends it at fmi2Terminate (a scene may not end before its path does).
+        if let Some(stop) = self.stop_time {
+            if stop > self.manifest.duration(&self.resources, &sets)? {
+                sets.push(format!("duration_s={}", toml_number(stop)));
+            }
+        }
         let (sim, iface) = self.manifest.build(&self.resources, &sets, self.seed())?;
         let same = iface.vars.len() == self.iface.vars.len()
             && iface
@@ -214,8 +227,9 @@ impl Instance {
         Ok(())
     }
 
-    /// `fmi2DoStep`: `h / T` control ticks with the inputs held, from `t` (the instance's time).
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    /// `fmi2DoStep`: `h / T` control ticks with the inputs held, from `t` (the instance's
+    /// time); [`StepEnd::Ended`] when the episode reaches its end first.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, String> {
         self.expect_phase(&[Phase::StepMode], "fmi2DoStep")?;
         let period = self.iface.control_period_s;
         let k = (h / period).round();
@@ -240,13 +254,16 @@ impl Instance {
             .collect();
         let ep = self.episode.as_mut().expect("an episode in step mode");
         for _ in 0..k as usize {
+            if ep.is_done() && ep.error().is_none() {
+                return Ok(StepEnd::Ended);
+            }
             if let Err(e) = ep.step(&u) {
                 self.t = ep.sim().time_s();
                 return Err(format!("at t = {:.4} s: {e}", self.t));
             }
+            self.t = ep.sim().time_s();
         }
-        self.t = ep.sim().time_s();
-        Ok(())
+        Ok(StepEnd::Complete)
     }
 
     /// The instance's time (s): the tick the episode is at.
@@ -264,7 +281,9 @@ impl Instance {
         if let Some(e) = self.episode.as_mut() {
             e.close();
         }
-        self.phase = Phase::Terminated;
+        if self.phase != Phase::Failed {
+            self.phase = Phase::Terminated;
+        }
         Ok(())
     }
 

@@ -39,6 +39,13 @@ impl Manifest {
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
     }
 
+    /// The duration (s) of the resources' scene with the export's overrides, then `sets`.
+    pub fn duration(&self, resources: &Path, sets: &[String]) -> std::result::Result<f64, String> {
+        let source = resource_scene(resources, &self.scene)?;
+        let all: Vec<String> = self.sets.iter().chain(sets).cloned().collect();
+        Ok(load(&source, &all)?.0.duration_s)
+    }
+
     /// The simulation of the resources' scene with the export's overrides, then `sets`, and
     /// `seed` if given; and its variables.
     pub fn build(
@@ -101,6 +108,15 @@ pub fn export(
     out: &Path,
 ) -> Result<Exported> {
     let (scene, _) = crate::scene::load(source, sets)?;
+    if scene.seed > i32::MAX as u64 {
+        return Err(Error::Flag {
+            flag: "--set seed".into(),
+            msg: format!(
+                "the FMU's seed is an fmi2Integer (32 bits): {} is above 2147483647; export with --set seed=N for a smaller N",
+                scene.seed
+            ),
+        });
+    }
     let machine = if scene.machine.is_absolute() {
         scene.machine.clone()
     } else {

@@ -156,13 +156,15 @@ fn record(
     )
 }
 
-/// Runs every case of `sweep` with `driver` (a Python callable driving the package's `Sim`).
+/// Runs every case of `sweep` with `driver` (a Python callable driving the package's `Sim`),
+/// stopping between cases once `stop` is set (the driver saw an interrupt).
 pub fn run_driven(
     test: &Test,
     sweep: &Sweep,
     runs_dir: &Path,
     python: &str,
     driver: Driver,
+    stop: &std::sync::atomic::AtomicBool,
 ) -> Result<()> {
     open_folder(runs_dir, sweep, None)?;
     let test_dir = test.path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -195,6 +197,12 @@ pub fn run_driven(
             summary.unwrap_or(serde_json::Value::Null),
         )?;
         crate::sim::check_stop()?;
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(Error::Interrupted {
+                t_s: None,
+                signal: 2,
+            });
+        }
     }
     Ok(())
 }

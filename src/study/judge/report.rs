@@ -110,7 +110,7 @@ pub fn junit(reports: &[TestReport]) -> String {
             for (seed, what) in &v.failing_seeds {
                 let _ = writeln!(body, "seed {seed}: {what}");
             }
-            if let Some((seed, _)) = v.failing_seeds.first() {
+            if let Some((seed, _)) = v.failing_seeds.first().filter(|_| !r.reproduce.is_empty()) {
                 let _ = writeln!(
                     body,
                     "reproduce: {}",
@@ -123,7 +123,7 @@ pub fn junit(reports: &[TestReport]) -> String {
                 let _ = writeln!(
                     s,
                     "      <failure message=\"{}\" type=\"criterion\">{}</failure>",
-                    xml(&message),
+                    crate::telemetry::xml::xml_escape(&message, true),
                     xml(&body)
                 );
             } else {

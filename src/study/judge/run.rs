@@ -195,7 +195,7 @@ pub fn run_test_driven(
             exec::run(&sweep, &run_opts, stop, &|_| {})?;
         }
         (Some(_), Some(python), Some(driver)) => {
-            super::external::run_driven(&test, &sweep, &runs_dir, &python, driver)?
+            super::external::run_driven(&test, &sweep, &runs_dir, &python, driver, stop)?
         }
         (Some(c), _, _) => super::external::run_cases(&test, &sweep, &runs_dir, c)?,
     }
@@ -313,6 +313,8 @@ pub fn run_test_driven(
         Vec::new()
     };
     let t = &test.file.test;
+    // `boomlab run` reruns a seed with the scene's own controller: for a test of the user's
+    // controller that would not reproduce it, so there is no command.
     let mut reproduce = String::from("boomlab run");
     if let Some(scene) = &t.scene {
         let p = test.path.parent().unwrap_or(Path::new(".")).join(scene);
@@ -323,6 +325,9 @@ pub fn run_test_driven(
         reproduce.push_str(&format!(" --set {}", shell_word(s)));
     }
     reproduce.push_str(" --out {out}");
+    if t.controller.is_some() {
+        reproduce.clear();
+    }
     Ok(TestReport {
         name: test.name.clone(),
         file: path.to_path_buf(),

@@ -385,10 +385,13 @@ impl Test {
     }
 }
 
-/// Whether a TOML file is a test file (it has a `[test]` table).
+/// Whether a TOML file is a test file: it has a `[test]` table and an `[[expect]]` (so that
+/// another project's TOML with a `[test]` table is not taken for one).
 pub fn is_test_file(path: &Path) -> bool {
     path.extension().is_some_and(|e| e == "toml")
-        && std::fs::read_to_string(path).is_ok_and(|t| t.lines().any(|l| l.trim() == "[test]"))
+        && std::fs::read_to_string(path).is_ok_and(|t| {
+            t.lines().any(|l| l.trim() == "[test]") && t.lines().any(|l| l.trim() == "[[expect]]")
+        })
 }
 
 /// Reads and checks a test file; a bad one is refused in one line naming the file and field.
