@@ -47,9 +47,14 @@ pub fn table(reports: &[TestReport]) -> String {
     s
 }
 
-/// Text safe in XML element text and in attributes without line breaks.
-fn xml(s: &str) -> String {
+/// Text safe in an XML element's body.
+fn text(s: &str) -> String {
     crate::telemetry::xml::xml_escape(s, false)
+}
+
+/// Text safe in an XML attribute (a line break kept as a character reference).
+fn attr(s: &str) -> String {
+    crate::telemetry::xml::xml_escape(s, true)
 }
 
 /// JUnit XML: one `<testsuite>` per test file (`name` the test, `file` its path), one
@@ -72,11 +77,11 @@ pub fn junit(reports: &[TestReport]) -> String {
     );
     for r in reports {
         let f = r.verdicts.iter().filter(|v| !v.pass && v.required).count();
-        let file = xml(&r.file.display().to_string());
+        let file = attr(&r.file.display().to_string());
         let _ = writeln!(
             s,
             "  <testsuite name=\"{}\" file=\"{file}\" tests=\"{}\" failures=\"{f}\" errors=\"0\" skipped=\"{}\" time=\"{:.3}\">",
-            xml(&r.name),
+            attr(&r.name),
             r.verdicts.len(),
             skips(r),
             r.wall_s()
@@ -90,13 +95,13 @@ pub fn junit(reports: &[TestReport]) -> String {
             let _ = write!(
                 s,
                 "    <testcase classname=\"{file}\" name=\"{}\" time=\"{per:.3}\"",
-                xml(&v.criterion)
+                attr(&v.criterion)
             );
             if let Some(why) = &r.skipped {
                 let _ = writeln!(
                     s,
                     ">\n      <skipped message=\"{}\"/>\n    </testcase>",
-                    xml(why)
+                    attr(why)
                 );
                 continue;
             }
@@ -123,15 +128,15 @@ pub fn junit(reports: &[TestReport]) -> String {
                 let _ = writeln!(
                     s,
                     "      <failure message=\"{}\" type=\"criterion\">{}</failure>",
-                    crate::telemetry::xml::xml_escape(&message, true),
-                    xml(&body)
+                    attr(&message),
+                    text(&body)
                 );
             } else {
                 let _ = writeln!(
                     s,
                     "      <system-out>warning (optional criterion): {}\n{}</system-out>",
-                    xml(&message),
-                    xml(&body)
+                    text(&message),
+                    text(&body)
                 );
             }
             s.push_str("    </testcase>\n");
