@@ -17,7 +17,6 @@ callable driving the package's :class:`boomlab.Sim`. The pytest plugin
 
 from __future__ import annotations
 
-import csv
 import importlib
 import importlib.util
 import json
@@ -58,13 +57,6 @@ PathLike = Union[str, "os.PathLike[str]"]
 STEP_FIGURES = ("rise_time_s", "settling_time_s", "overshoot", "undershoot", "steady_state_error")
 
 
-def _float(s: str) -> float:
-    try:
-        return float(s)
-    except ValueError:  # booleans and empty cells, as boomlab test reads them
-        return math.nan
-
-
 class Run:
     """A finished run's outputs: ``summary`` (``summary.json`` as a dict) and ``telemetry``
     (each column by name, a NumPy array; ``t`` the time). Build it from a run folder
@@ -102,18 +94,13 @@ class Run:
 
     @staticmethod
     def read_csv(path: PathLike) -> Dict[str, np.ndarray]:
-        """A CSV of numbers by column (a telemetry file, a baseline); other cells read as NaN."""
+        """A CSV of numbers by column (a telemetry file, a baseline), read as ``boomlab test``
+        reads it: booleans and empty cells as NaN."""
         path = os.fspath(path)
-        try:
-            with open(path, newline="", encoding="utf-8") as f:
-                rows = list(csv.reader(f))
-        except OSError as e:
-            raise BoomlabError(f"{path}: {e.strerror}") from None
-        if not rows:
+        columns = _core.read_csv(path)
+        if not columns:
             raise BoomlabError(f"{path}: empty, no header")
-        names = rows[0]
-        cols = list(zip(*rows[1:])) if len(rows) > 1 else [()] * len(names)
-        return {n: np.array([_float(v) for v in c], dtype=float) for n, c in zip(names, cols)}
+        return {n: np.frombuffer(b, dtype="<f8").copy() for n, b in columns}
 
     @property
     def telemetry(self) -> Dict[str, np.ndarray]:

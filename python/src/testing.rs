@@ -14,7 +14,9 @@ use boomlab::study::judge::external::DrivenCase;
 use boomlab::study::judge::spec::{self, check_expect, Expect};
 use boomlab::study::judge::{report, run::run_test_driven, TestOptions};
 
-use super::{raise, refuse};
+use pyo3::types::PyBytes;
+
+use super::{f64_bytes, raise, refuse};
 
 fn expect_of(expect_json: &str) -> PyResult<Expect> {
     let e: Expect =
@@ -57,6 +59,21 @@ pub fn read_test(path: PathBuf) -> PyResult<String> {
         "criteria": criteria,
     })
     .to_string())
+}
+
+/// A CSV of numbers by column, as `boomlab test` reads a run's telemetry and a baseline
+/// (booleans and empty cells as NaN): each column's name (in name order) and values as
+/// little-endian f64 bytes.
+#[pyfunction]
+pub fn read_csv<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+) -> PyResult<Vec<(String, Bound<'py, PyBytes>)>> {
+    let t = Telemetry::read(&path).map_err(raise)?;
+    Ok(t.columns
+        .iter()
+        .map(|(n, v)| (n.clone(), f64_bytes(py, v)))
+        .collect())
 }
 
 /// One criterion (an `[[expect]]` table as JSON) judged on one run: its summary (JSON) and
@@ -205,6 +222,7 @@ pub fn run_test(
 /// Adds the functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(is_test_file, m)?)?;
+    m.add_function(wrap_pyfunction!(read_csv, m)?)?;
     m.add_function(wrap_pyfunction!(read_test, m)?)?;
     m.add_function(wrap_pyfunction!(judge, m)?)?;
     m.add_function(wrap_pyfunction!(verdict, m)?)?;
